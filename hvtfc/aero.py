@@ -1,0 +1,173 @@
+"""The one aerodynamics interface: direct panel method, lookup tables, TFC.
+
+Dynamics, simulation and the optimal control problems call only the two
+methods of :class:`AeroModel`:
+
+- ``full(altitude_ft, velocity_fps, alpha, elevon, derivatives=False)``:
+  lift [lbf/ft], drag [lbf/ft], moment [ft·lbf/ft] and T_max [R] at the real
+  altitude, for the full-state model;
+- ``trimmed(altitude_ft, velocity_fps, alpha, derivatives=False)``: trimmed
+  lift and drag [lbf/ft], δe_trim [rad] and T_max [R], for the zero-moment
+  model.
+
+With ``derivatives=True`` the result also carries ``jac``: for every output
+its partials with respect to the inputs in order, stacked on a leading axis
+(``(4, *shape)`` for ``full``: altitude, velocity, alpha, elevon; ``(3,
+*shape)`` for ``trimmed``). The direct model gets them by central finite
+differences of the vectorised panel method, evaluated for all points in one
+call; the TFC models analytically.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from hvtfc._checks import as_finite_array, broadcast
+from hvtfc.physics.atmosphere import Atmosphere
+from hvtfc.physics.panel import panel_method
+from hvtfc.physics.trim import trim
+from hvtfc.physics.vehicle import Vehicle
+
+FULL_OUTPUTS = ("lift", "drag", "moment", "t_max")
+TRIM_OUTPUTS = ("lift", "drag", "elevon", "t_max")
+FULL_INPUTS = ("altitude", "velocity", "alpha", "elevon")
+TRIM_INPUTS = ("altitude", "velocity", "alpha")
+
+
+@dataclass(frozen=True)
+class AeroResult:
+    """Aerodynamic outputs at an array of conditions.
+
+    Attributes:
+        values: output name -> array (lift, drag [lbf/ft], moment [ft·lbf/ft],
+            elevon [rad], t_max [R]).
+        mach: freestream Mach number of each condition.
+        jac: output name -> partials stacked on a leading input axis (empty
+            unless derivatives were asked for).
+    """
+
+    values: dict[str, np.ndarray]
+    mach: np.ndarray
+    jac: dict[str, np.ndarray] = field(default_factory=dict)
+
+    def __getitem__(self, key: str) -> np.ndarray:
+        return self.values[key]
+
+
+class AeroModel:
+    """Base of every aerodynamic model; subclasses implement ``_full`` and ``_trimmed``.
+
+    Attributes:
+        name: the method's name (``direct``, ``lookup4``, ``lookup-mach``, ``tfc``, ``tfc4``).
+        vehicle, atmosphere: the model objects the outputs refer to.
+    """
+
+    name = "abstract"
+    #: relative central-difference steps per input (altitude, velocity, alpha, elevon)
+    fd_steps = (1e-2, 1e-3, 1e-6, 1e-6)
+
+    def __init__(self, vehicle: Vehicle, atmosphere: Atmosphere):
+        self.vehicle = vehicle
+        self.atmosphere = atmosphere
+
+    # -- subclasses ------------------------------------------------------------
+    def _full(self, z, v, alpha, elevon, derivatives: bool) -> AeroResult:
+        raise NotImplementedError
+
+    def _trimmed(self, z, v, alpha, derivatives: bool) -> AeroResult:
+        raise NotImplementedError
+
+    # -- public ----------------------------------------------------------------
+    def full(self, altitude_ft, velocity_fps, alpha, elevon, derivatives: bool = False) -> AeroResult:
+        """Lift, drag, moment and T_max at (altitude [ft], velocity [ft/s], α [rad], δe [rad])."""
+        z, v, a, e = broadcast(
+            {
+                "altitude_ft": as_finite_array(altitude_ft, "altitude_ft"),
+                "velocity_fps": as_finite_array(velocity_fps, "velocity_fps"),
+                "alpha": as_finite_array(alpha, "alpha"),
+                "elevon": as_finite_array(elevon, "elevon"),
+            }
+        )
+        return self._full(z, v, a, e, derivatives)
+
+    def trimmed(self, altitude_ft, velocity_fps, alpha, derivatives: bool = False) -> AeroResult:
+        """Trimmed lift, drag, δe_trim and T_max at (altitude [ft], velocity [ft/s], α [rad])."""
+        z, v, a = broadcast(
+            {
+                "altitude_ft": as_finite_array(altitude_ft, "altitude_ft"),
+                "velocity_fps": as_finite_array(velocity_fps, "velocity_fps"),
+                "alpha": as_finite_array(alpha, "alpha"),
+            }
+        )
+        return self._trimmed(z, v, a, derivatives)
+
+    # -- shared numerical differentiation -------------------------------------
+    def _fd_jacobian(self, func, inputs: list[np.ndarray], names) -> dict[str, np.ndarray]:
+        """Central differences of ``func(*inputs) -> dict`` for all points in one call.
+
+        All 2·d perturbed copies of the inputs are stacked on a new leading
+        axis and evaluated together, so the panel method runs once.
+        """
+        d = len(inputs)
+        shape = inputs[0].shape
+        steps = []
+        stacked = [np.repeat(x[None], 2 * d, axis=0) for x in inputs]
+        for j in range(d):
+            scale = np.maximum(np.abs(inputs[j]), 1.0) if j < 2 else np.ones(shape)
+            h = self.fd_steps[j] * scale if j < 2 else np.full(shape, self.fd_steps[j])
+            steps.append(h)
+            stacked[j][2 * j] += h
+            stacked[j][2 * j + 1] -= h
+        out = func(*stacked)
+        jac = {}
+        for name in names:
+            vals = out[name]
+            jac[name] = np.stack(
+                [(vals[2 * j] - vals[2 * j + 1]) / (2 * steps[j]) for j in range(d)]
+            )
+        return jac
+
+
+class DirectAero(AeroModel):
+    """The panel method itself, at the real altitude (trim by root finding)."""
+
+    name = "direct"
+
+    def __init__(self, vehicle: Vehicle, atmosphere: Atmosphere, gamma: float = 1.4):
+        super().__init__(vehicle, atmosphere)
+        self.gamma = gamma
+
+    def _freestream(self, z, v):
+        delta, phi = self.atmosphere.ratios(z)
+        mach = v / (self.atmosphere.a_sl * np.sqrt(phi))
+        return mach, delta * self.atmosphere.p_sl, phi * self.atmosphere.t_sl
+
+    def _full_values(self, z, v, alpha, elevon):
+        mach, p, t = self._freestream(z, v)
+        r = panel_method(self.vehicle, mach, alpha, elevon, p, t, self.gamma)
+        return {"lift": r.lift, "drag": r.drag, "moment": r.moment, "t_max": r.t_max}, mach
+
+    def _trim_values(self, z, v, alpha):
+        mach, p, t = self._freestream(z, v)
+        r = trim(self.vehicle, mach, alpha, p, t, self.gamma, strict=True)
+        return {"lift": r.lift, "drag": r.drag, "elevon": r.elevon, "t_max": r.t_max}, mach
+
+    def _full(self, z, v, alpha, elevon, derivatives):
+        values, mach = self._full_values(z, v, alpha, elevon)
+        jac = {}
+        if derivatives:
+            jac = self._fd_jacobian(
+                lambda *x: self._full_values(*x)[0], [z, v, alpha, elevon], FULL_OUTPUTS
+            )
+        return AeroResult(values, mach, jac)
+
+    def _trimmed(self, z, v, alpha, derivatives):
+        values, mach = self._trim_values(z, v, alpha)
+        jac = {}
+        if derivatives:
+            jac = self._fd_jacobian(
+                lambda *x: self._trim_values(*x)[0], [z, v, alpha], TRIM_OUTPUTS
+            )
+        return AeroResult(values, mach, jac)

@@ -1,0 +1,321 @@
+"""Configuration: TOML files loaded into frozen, typed dataclasses.
+
+Every section of ``configs/default.toml`` maps to one dataclass below. The
+loader checks each key against the dataclass: an unknown key, a missing key,
+a value of the wrong type or outside its allowed range raises
+:class:`ConfigError` naming the file, the key, the value and what is allowed.
+Allowed ranges live in each field's metadata (``rng(lo, hi)``).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import json
+import math
+import tomllib
+import types
+import typing
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from hvtfc.errors import ConfigError
+
+
+def rng(lo=None, hi=None, *, default=dataclasses.MISSING, choices=None, length=None):
+    """A dataclass field with an allowed range, choices or list length."""
+    md = {"lo": lo, "hi": hi, "choices": choices, "length": length}
+    return field(default=default, metadata=md)
+
+
+@dataclass(frozen=True)
+class Constants:
+    gamma: float = rng(1.0, 2.0)  # ratio of specific heats [-]
+    g: float = rng(0.0, 100.0)  # gravity [ft/s^2]
+    p_sl: float = rng(0.0, 1e5)  # sea-level pressure [psf]
+    t_sl: float = rng(0.0, 1e4)  # sea-level temperature [R]
+    a_sl: float = rng(0.0, 1e5)  # sea-level speed of sound [ft/s]
+
+
+@dataclass(frozen=True)
+class AtmosphereCfg:
+    earth_radius_ft: float = rng(1e6, 1e9)
+    z_min_ft: float = rng(0.0, 282152.0)
+    z_max_ft: float = rng(0.0, 282152.0)
+
+
+@dataclass(frozen=True)
+class VehicleCfg:
+    tau_u: float = rng(0.0, 1.5)
+    tau_l: float = rng(0.0, 1.5)
+    tau_a: float = rng(0.0, 1.5)
+    length_upper: float = rng(0.0, 1e4)
+    length_fore: float = rng(0.0, 1e4)
+    length_nacelle: float = rng(0.0, 1e4)
+    length_aft: float = rng(0.0, 1e4)
+    elevon_s: float = rng(0.0, 1e4)
+    elevon_h: float = rng(-1e3, 1e3)
+    elevon_chord: float = rng(0.0, 1e4)
+    elevon_limit: float = rng(0.0, 1.5)
+    mass: float = rng(0.0, 1e9)
+    iyy: float = rng(0.0, 1e12)
+    h_cg: float = rng(-1e3, 1e3)
+    variant: str = rng(choices=("stable", "unstable"))
+    s_cg: dict[str, float] = rng()
+
+
+@dataclass(frozen=True)
+class Domains:
+    altitude: tuple[float, float] = rng(0.0, 282152.0, length=2)
+    velocity: tuple[float, float] = rng(0.0, 1e5, length=2)
+    mach: tuple[float, float] = rng(1.0, 50.0, length=2)
+    alpha: tuple[float, float] = rng(-1.5, 1.5, length=2)
+    elevon: tuple[float, float] = rng(-1.5, 1.5, length=2)
+    trim_alpha: tuple[float, float] = rng(-1.5, 1.5, length=2)
+
+
+@dataclass(frozen=True)
+class MeshCfg:
+    full_state: int = rng(2, 200)
+    zero_moment: int = rng(2, 400)
+    four_input: int = rng(2, 60)
+
+
+@dataclass(frozen=True)
+class TFCCfg:
+    basis: int = rng(1, 60)
+    basis_zero_moment: int = rng(1, 60)
+    basis_four_input: int = rng(1, 30)
+    basis_sweep: tuple[int, ...] = rng(1, 60)
+
+
+@dataclass(frozen=True)
+class LookupCfg:
+    nodes: int = rng(2, 200)
+
+
+@dataclass(frozen=True)
+class TestSetCfg:
+    samples: int = rng(1, 10_000_000)
+    seed: int = rng(0, 2**63 - 1)
+
+
+@dataclass(frozen=True)
+class CompareCfg:
+    repeats: int = rng(1, 1000)
+
+
+@dataclass(frozen=True)
+class DispersionCfg:
+    samples: int = rng(1, 1_000_000)
+    seed: int = rng(0, 2**63 - 1)
+    sigma: tuple[float, ...] = rng(0.0, 1e6, length=6)
+
+
+@dataclass(frozen=True)
+class SimulationCfg:
+    rtol: float = rng(1e-14, 1e-1)
+    atol: float = rng(1e-14, 1e3)
+    max_step: float = rng(1e-6, 1e4)
+    rk4_dt: float = rng(1e-6, 10.0)
+    feedback_gain: float = rng(-1e3, 1e3)
+    start: tuple[float, ...] = rng(-1e9, 1e9, length=6)
+    zero_moment_tf: float = rng(0.0, 1e5)
+    full_state_tf: float = rng(0.0, 1e5)
+    q_amplitude: float = rng(-1.0, 1.0)
+    q_period: float = rng(1e-6, 1e6)
+    elevon_mean: float = rng(-1.5, 1.5)
+    elevon_amplitude: float = rng(-1.5, 1.5)
+    elevon_period: float = rng(1e-6, 1e6)
+    dispersion: DispersionCfg = rng()
+
+
+@dataclass(frozen=True)
+class OCP1Cfg:
+    tf: float = rng(1e-6, 1e5)
+    nodes: int = rng(3, 100_000)
+    weight: float = rng(0.0, 1e12)
+    alpha_ref: float = rng(-1.5, 1.5)
+    step_scaling: float = rng(1e-6, 1.0)
+    tol_u: float = rng(1e-14, 1.0)
+    max_iter: int = rng(1, 100_000)
+
+
+@dataclass(frozen=True)
+class OCP2Cfg:
+    tf: float = rng(1e-6, 1e5)
+    nodes: int = rng(3, 100_000)
+    weight: float = rng(0.0, 1e12)
+    step_scaling: float = rng(1e-6, 1.0)
+    tol_u: float = rng(1e-14, 1.0)
+    max_iter: int = rng(1, 100_000)
+    above_x: tuple[float, float] = rng(-1e9, 1e9, length=2)
+    above_z: float = rng(0.0, 282152.0)
+    below_x: tuple[float, float] = rng(-1e9, 1e9, length=2)
+    below_z: float = rng(0.0, 282152.0)
+
+
+@dataclass(frozen=True)
+class OCP3Cfg:
+    tf: float = rng(1e-6, 1e5)
+    nodes: int = rng(3, 100_000)
+    weight: float = rng(0.0, 1e12)
+    step_scaling: float = rng(1e-6, 1.0)
+    tol_u: float = rng(1e-14, 1.0)
+    max_iter: int = rng(1, 100_000)
+    t_limit: float = rng(0.0, 1e5)
+
+
+@dataclass(frozen=True)
+class CarlemanCfg:
+    epsilon: float = rng(-10.0, 10.0)
+    order: int = rng(1, 20)
+    x0: float = rng(-1e3, 1e3)
+    xf: float = rng(-1e3, 1e3)
+    tf: float = rng(1e-6, 1e3)
+    nodes: int = rng(3, 100_000)
+
+
+@dataclass(frozen=True)
+class Config:
+    """The whole configuration; ``source`` is the file it came from."""
+
+    constants: Constants
+    atmosphere: AtmosphereCfg
+    vehicle: VehicleCfg
+    domains: Domains
+    mesh: MeshCfg
+    tfc: TFCCfg
+    lookup: LookupCfg
+    test_set: TestSetCfg
+    compare: CompareCfg
+    simulation: SimulationCfg
+    ocp1: OCP1Cfg
+    ocp2: OCP2Cfg
+    ocp3: OCP3Cfg
+    carleman: CarlemanCfg
+    source: str = "<memory>"
+
+    def section(self, *names: str) -> dict:
+        """Plain-dict copy of some sections (for stage keys and provenance)."""
+        return {n: dataclasses.asdict(getattr(self, n)) for n in names}
+
+    def section_hash(self, *names: str) -> str:
+        """SHA-256 of the canonical JSON of some sections."""
+        text = json.dumps(self.section(*names), sort_keys=True, separators=(",", ":"))
+        return hashlib.sha256(text.encode()).hexdigest()
+
+
+def _fail(src: str, key: str, value, allowed: str) -> ConfigError:
+    return ConfigError(f"{src}: key '{key}' = {value!r} is invalid; expected {allowed}")
+
+
+def _check_number(src, key, value, typ, md):
+    if typ is int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise _fail(src, key, value, "an integer")
+    elif typ is float:
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise _fail(src, key, value, "a number")
+        value = float(value)
+        if not math.isfinite(value):
+            raise _fail(src, key, value, "a finite number")
+    lo, hi = md.get("lo"), md.get("hi")
+    if (lo is not None and value < lo) or (hi is not None and value > hi):
+        raise _fail(src, key, value, f"a value in [{lo:g}, {hi:g}]")
+    return value
+
+
+def _convert(src: str, key: str, value, typ, md):
+    origin = typing.get_origin(typ)
+    if dataclasses.is_dataclass(typ):
+        if not isinstance(value, dict):
+            raise _fail(src, key, value, "a table")
+        return _build(typ, value, src, key + ".")
+    if typ in (int, float):
+        return _check_number(src, key, value, typ, md)
+    if typ is str:
+        if not isinstance(value, str):
+            raise _fail(src, key, value, "a string")
+        choices = md.get("choices")
+        if choices and value not in choices:
+            raise _fail(src, key, value, "one of " + ", ".join(choices))
+        return value
+    if origin is tuple:
+        args = typing.get_args(typ)
+        if not isinstance(value, list):
+            raise _fail(src, key, value, "a list")
+        n = md.get("length") or (len(args) if Ellipsis not in args else None)
+        if n is not None and len(value) != n:
+            raise _fail(src, key, value, f"a list of {n} values")
+        if not value:
+            raise _fail(src, key, value, "a non-empty list")
+        elem = args[0]
+        return tuple(_check_number(src, f"{key}[{i}]", v, elem, md) for i, v in enumerate(value))
+    if origin is dict:
+        if not isinstance(value, dict) or not value:
+            raise _fail(src, key, value, "a non-empty table")
+        return {k: _check_number(src, f"{key}.{k}", v, float, md) for k, v in value.items()}
+    raise TypeError(f"unsupported config type {typ!r}")  # pragma: no cover
+
+
+def _build(cls, data: dict, src: str, prefix: str = ""):
+    hints = typing.get_type_hints(cls)
+    fields = {f.name: f for f in dataclasses.fields(cls) if f.name != "source"}
+    for k in data:
+        if k not in fields:
+            raise ConfigError(
+                f"{src}: unknown key '{prefix}{k}'; allowed keys: {', '.join(fields)}"
+            )
+    kwargs = {}
+    for name, f in fields.items():
+        if name not in data:
+            raise ConfigError(f"{src}: missing key '{prefix}{name}'")
+        typ = hints[name]
+        if isinstance(typ, types.UnionType):  # pragma: no cover - not used
+            typ = typing.get_args(typ)[0]
+        kwargs[name] = _convert(src, prefix + name, data[name], typ, dict(f.metadata))
+    return cls(**kwargs)
+
+
+def _check_consistency(cfg: Config) -> None:
+    src = cfg.source
+    for name in ("altitude", "velocity", "mach", "alpha", "elevon", "trim_alpha"):
+        lo, hi = getattr(cfg.domains, name)
+        if not lo < hi:
+            raise ConfigError(f"{src}: key 'domains.{name}' = [{lo}, {hi}] must have low < high")
+    if cfg.vehicle.variant not in cfg.vehicle.s_cg:
+        raise ConfigError(
+            f"{src}: key 'vehicle.variant' = {cfg.vehicle.variant!r} has no entry in vehicle.s_cg "
+            f"(has {', '.join(cfg.vehicle.s_cg)})"
+        )
+    if cfg.atmosphere.z_min_ft >= cfg.atmosphere.z_max_ft:
+        raise ConfigError(f"{src}: atmosphere.z_min_ft must be below atmosphere.z_max_ft")
+
+
+def load_config(path: str | Path) -> Config:
+    """Read and validate a TOML config file.
+
+    Raises:
+        ConfigError: the file is missing, not valid TOML, or any key is invalid.
+    """
+    path = Path(path)
+    src = str(path)
+    try:
+        with path.open("rb") as fh:
+            data = tomllib.load(fh)
+    except FileNotFoundError:
+        raise ConfigError(f"{src}: config file not found") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"{src}: not valid TOML ({exc})") from None
+    except OSError as exc:
+        raise ConfigError(f"{src}: cannot read config ({exc.strerror})") from None
+    cfg = _build(Config, data, src)
+    cfg = dataclasses.replace(cfg, source=src)
+    _check_consistency(cfg)
+    return cfg
+
+
+def default_config_path() -> Path:
+    """``configs/default.toml`` of the source tree."""
+    return Path(__file__).resolve().parent.parent / "configs" / "default.toml"

@@ -1,0 +1,234 @@
+"""The artifact store: every pipeline HDF5 file is written and read here.
+
+An artifact is one HDF5 file holding named datasets (paths with ``/`` make
+groups), each with a ``units`` attribute, plus root attributes:
+
+- ``hvtfc_artifact`` (format marker), ``stage``, ``stage_key``, ``created``
+  (ISO 8601, UTC), ``hvtfc_version``, ``config_file``;
+- ``meta``: JSON of small stage-specific values (tables, scalars);
+- ``checksum``: SHA-256 over every dataset's name, dtype, shape, bytes and
+  units and over ``meta``, so truncation or tampering is detected on read.
+
+A ``provenance`` group carries the config section, the input artifacts' keys,
+package versions and the git commit when there is one.
+
+Writes go to a temporary file in the destination folder, are flushed and
+fsynced, then moved over the destination with ``os.replace``: a process
+killed mid-write leaves the previous artifact untouched.
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+import hashlib
+import json
+import os
+import subprocess
+import tempfile
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import h5py
+import numpy as np
+
+from hvtfc import __version__
+from hvtfc.errors import ArtifactError
+
+FORMAT = "hvtfc-artifact-1"
+
+
+@dataclass(frozen=True)
+class Artifact:
+    """An artifact read back from disk (or about to be written).
+
+    Attributes:
+        stage: the stage that made it.
+        key: its stage key (SHA-256 hex).
+        data: dataset path -> array.
+        units: dataset path -> unit string.
+        meta: small JSON-able values (tables, scalars).
+        attrs: the root attributes as read (empty before writing).
+        provenance: config section, input keys, versions, git commit.
+    """
+
+    stage: str
+    key: str
+    data: dict[str, np.ndarray]
+    units: dict[str, str]
+    meta: dict = field(default_factory=dict)
+    attrs: dict = field(default_factory=dict)
+    provenance: dict = field(default_factory=dict)
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        try:
+            return self.data[name]
+        except KeyError:
+            raise ArtifactError(f"artifact of stage '{self.stage}' has no dataset '{name}'") from None
+
+    def group(self, prefix: str) -> dict[str, np.ndarray]:
+        """Datasets below ``prefix/`` with the prefix stripped."""
+        p = prefix.rstrip("/") + "/"
+        return {k[len(p):]: v for k, v in self.data.items() if k.startswith(p)}
+
+
+def _checksum(data: dict[str, np.ndarray], units: dict[str, str], meta_json: str) -> str:
+    h = hashlib.sha256()
+    for name in sorted(data):
+        arr = np.ascontiguousarray(data[name])
+        h.update(name.encode())
+        h.update(str(arr.dtype.str).encode())
+        h.update(repr(arr.shape).encode())
+        h.update(arr.tobytes())
+        h.update(units.get(name, "").encode())
+    h.update(meta_json.encode())
+    return h.hexdigest()
+
+
+def git_commit() -> str:
+    """The source tree's git commit (with ``-dirty``), or ``unknown``."""
+    root = Path(__file__).resolve().parents[2]
+    try:
+        out = subprocess.run(
+            ["git", "-C", str(root), "describe", "--always", "--dirty", "--abbrev=12"],
+            capture_output=True, text=True, timeout=5, check=True,
+        )
+        return out.stdout.strip() or "unknown"
+    except (OSError, subprocess.SubprocessError):
+        return "unknown"
+
+
+def package_versions() -> dict[str, str]:
+    """Versions of hvtfc and its numerical dependencies."""
+    import platform
+
+    import scipy
+
+    return {
+        "hvtfc": __version__,
+        "python": platform.python_version(),
+        "numpy": np.__version__,
+        "scipy": scipy.__version__,
+        "h5py": h5py.__version__,
+    }
+
+
+def _json_default(o):
+    if isinstance(o, np.generic):
+        return o.item()
+    if isinstance(o, np.ndarray):
+        return o.tolist()
+    raise TypeError(f"not JSON serialisable: {type(o).__name__}")
+
+
+def write_artifact(
+    path: str | Path,
+    artifact: Artifact,
+    config_file: str = "",
+    provenance: dict | None = None,
+) -> Path:
+    """Write ``artifact`` atomically to ``path``.
+
+    Every dataset must have a unit in ``artifact.units`` (use ``"1"`` for
+    dimensionless values). The file appears at ``path`` only once complete.
+    """
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    missing = [k for k in artifact.data if k not in artifact.units]
+    if missing:
+        raise ValueError(f"datasets without units: {', '.join(missing)}")
+    data = {k: np.asarray(v) for k, v in artifact.data.items()}
+    meta_json = json.dumps(artifact.meta, sort_keys=True, default=_json_default)
+    checksum = _checksum(data, artifact.units, meta_json)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    os.close(fd)
+    try:
+        with h5py.File(tmp, "w") as f:
+            f.attrs["hvtfc_artifact"] = FORMAT
+            f.attrs["stage"] = artifact.stage
+            f.attrs["stage_key"] = artifact.key
+            f.attrs["created"] = _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")
+            f.attrs["hvtfc_version"] = __version__
+            f.attrs["config_file"] = str(config_file)
+            f.attrs["meta"] = meta_json
+            f.attrs["checksum"] = checksum
+            for name, arr in data.items():
+                ds = f.create_dataset(name, data=arr)
+                ds.attrs["units"] = artifact.units[name]
+            prov = f.create_group("provenance")
+            p = dict(provenance or {})
+            p.setdefault("versions", package_versions())
+            p.setdefault("git_commit", git_commit())
+            for k, v in p.items():
+                prov.attrs[k] = json.dumps(v, sort_keys=True, default=_json_default)
+            f.flush()
+        with open(tmp, "rb+") as fh:
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        try:
+            os.unlink(tmp)
+        except FileNotFoundError:
+            pass
+        raise
+    return path
+
+
+def read_artifact(path: str | Path, stage: str | None = None) -> Artifact:
+    """Read and verify an artifact.
+
+    Raises:
+        ArtifactError: missing, unreadable (truncated or corrupt), not an hvtfc
+            artifact, of another stage, or its checksum does not match.
+    """
+    path = Path(path)
+    if not path.exists():
+        raise ArtifactError(f"{path}: artifact is missing")
+    try:
+        with h5py.File(path, "r") as f:
+            if f.attrs.get("hvtfc_artifact") != FORMAT:
+                raise ArtifactError(f"{path}: not an hvtfc artifact (foreign file)")
+            attrs = {k: (v.item() if isinstance(v, np.generic) else v) for k, v in f.attrs.items()}
+            data, units = {}, {}
+
+            def visit(name, obj):
+                if isinstance(obj, h5py.Dataset):
+                    data[name] = obj[()]
+                    units[name] = str(obj.attrs.get("units", ""))
+
+            for top in f:
+                if top == "provenance":
+                    continue
+                obj = f[top]
+                if isinstance(obj, h5py.Dataset):
+                    visit(top, obj)
+                else:
+                    obj.visititems(lambda n, o, t=top: visit(f"{t}/{n}", o))
+            prov = {}
+            if "provenance" in f:
+                prov = {k: json.loads(v) for k, v in f["provenance"].attrs.items()}
+    except ArtifactError:
+        raise
+    except (OSError, KeyError, ValueError, RuntimeError) as exc:
+        raise ArtifactError(f"{path}: unreadable or truncated HDF5 file ({exc})") from None
+    if stage is not None and attrs.get("stage") != stage:
+        raise ArtifactError(f"{path}: made by stage '{attrs.get('stage')}', expected '{stage}'")
+    meta_json = str(attrs.get("meta", "{}"))
+    if _checksum(data, units, meta_json) != attrs.get("checksum"):
+        raise ArtifactError(f"{path}: content checksum does not match (tampered or corrupt)")
+    return Artifact(
+        stage=str(attrs["stage"]),
+        key=str(attrs["stage_key"]),
+        data=data,
+        units=units,
+        meta=json.loads(meta_json),
+        attrs=attrs,
+        provenance=prov,
+    )
+
+
+def peek_key(path: str | Path) -> str | None:
+    """The stage key of a readable artifact, or None (cheap: verifies the checksum too)."""
+    try:
+        return read_artifact(path).key
+    except ArtifactError:
+        return None
