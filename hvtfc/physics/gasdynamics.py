@@ -62,44 +62,52 @@ def theta_max(mach, gamma: float = 1.4) -> np.ndarray:
 def _theta_and_derivative(m2: np.ndarray, beta: np.ndarray, gamma: float):
     """θ(β) of the θ-β-M relation and dθ/dβ, for M² = ``m2``."""
     sb, cb = np.sin(beta), np.cos(beta)
-    cot = cb / sb
-    u = 2.0 * cot * (m2 * sb**2 - 1.0)
-    w = m2 * (gamma + np.cos(2.0 * beta)) + 2.0
-    du = -2.0 / sb**2 * (m2 * sb**2 - 1.0) + 4.0 * m2 * cb**2
-    dw = -2.0 * m2 * np.sin(2.0 * beta)
+    u = 2.0 * cb / sb * (m2 * sb * sb - 1.0)
+    w = m2 * (gamma + cb * cb - sb * sb) + 2.0
+    du = -2.0 / (sb * sb) * (m2 * sb * sb - 1.0) + 4.0 * m2 * cb * cb
+    dw = -4.0 * m2 * sb * cb
     r = u / w
-    dr = (du * w - u * dw) / w**2
-    return np.arctan(r), dr / (1.0 + r**2)
+    dr = (du * w - u * dw) / (w * w)
+    return np.arctan(r), dr / (1.0 + r * r)
 
 
-def _weak_beta(mach: np.ndarray, theta: np.ndarray, gamma: float) -> np.ndarray:
-    """Weak-shock angle for 0 < θ ≤ θ_max (arrays of equal shape)."""
-    m2 = mach**2
-    s = np.sin(theta) ** 2
-    b = -(m2 + 2.0) / m2 - gamma * s
-    c = (2.0 * m2 + 1.0) / m2**2 + ((gamma + 1.0) ** 2 / 4.0 + (gamma - 1.0) / m2) * s
-    d = -np.cos(theta) ** 2 / m2**2
-    # Depressed cubic y^3 + p y + q = 0 with x = y - b/3; three real roots.
-    p = c - b**2 / 3.0
+def _weak_sin2beta(m2: np.ndarray, theta: np.ndarray, gamma: float, newton_steps: int = 2):
+    """sin²β of the weak shock and a detachment mask, for M² = ``m2`` and θ > 0.
+
+    sin²β solves the cubic x³ + b x² + c x + d = 0 (NACA 1135, eq. 150),
+    whose three real roots are, in order, the strong shock, the weak shock and
+    an entropy-decreasing solution. The trigonometric formula gives the
+    intermediate root; Newton steps on the cubic itself then polish it to
+    rounding level without any further transcendental function. The cubic
+    has one real root only when θ exceeds θ_max (a detached shock).
+    """
+    sin_t = np.sin(theta)
+    s = sin_t * sin_t
+    inv = 1.0 / m2
+    b = -(m2 + 2.0) * inv - gamma * s
+    c = (2.0 * m2 + 1.0) * inv * inv + ((gamma + 1.0) ** 2 / 4.0 + (gamma - 1.0) * inv) * s
+    d = -(1.0 - s) * inv * inv
+    p = c - b * b / 3.0
     q = 2.0 * b**3 / 27.0 - b * c / 3.0 + d
-    r = np.sqrt(np.maximum(-p / 3.0, 0.0))
-    arg = np.clip(-q / (2.0 * np.maximum(r, 1e-300) ** 3), -1.0, 1.0)
-    phi = np.arccos(arg) / 3.0
-    roots = np.stack([2.0 * r * np.cos(phi - 2.0 * np.pi * k / 3.0) - b / 3.0 for k in range(3)])
-    roots.sort(axis=0)
-    x = np.clip(roots[1], 0.0, 1.0)  # intermediate root: the weak shock
+    detached = 4.0 * p**3 + 27.0 * q * q > 0.0
+    r = np.sqrt(np.maximum(-p / 3.0, 1e-300))
+    arg = np.clip(-q / (2.0 * r**3), -1.0, 1.0)
+    # Roots 2r cos(phi - 2πk/3) - b/3, phi = acos(arg)/3, are ordered
+    # k = 0 > 1 > 2; k = 1 is the weak shock.
+    x = 2.0 * r * np.cos(np.arccos(arg) / 3.0 - 2.0 * np.pi / 3.0) - b / 3.0
+    x = np.clip(x, inv, 1.0)
+    # The cubic is ill-conditioned where its roots nearly merge (tiny θ, or θ
+    # near θ_max); Newton steps on the θ-β-M relation itself fix both ends.
     beta = np.arcsin(np.sqrt(x))
-    lo = mach_angle(mach)
-    hi = beta_max(mach, gamma)
-    beta = np.clip(beta, lo, hi)
-    for _ in range(2):
+    for _ in range(newton_steps):
         f, fp = _theta_and_derivative(m2, beta, gamma)
-        step = np.where(np.abs(fp) > 1e-8, (f - theta) / np.where(fp == 0, 1.0, fp), 0.0)
-        beta = np.clip(beta - step, lo, hi)
-    return beta
+        ok = np.abs(fp) > 1e-8
+        beta = beta - np.where(ok, (f - theta) / np.where(ok, fp, 1.0), 0.0)
+    sb = np.sin(beta)
+    return np.clip(sb * sb, inv, 1.0), detached
 
 
-def oblique_shock(mach, theta, gamma: float = 1.4) -> dict[str, np.ndarray]:
+def oblique_shock(mach, theta, gamma: float = 1.4, check: bool = True) -> dict[str, np.ndarray]:
     """Weak oblique shock turning a stream of Mach ``mach`` by ``theta`` > 0 [rad].
 
     Returns a dict with ``beta`` [rad], ``mach2``, ``p_ratio`` (P₂/P₁) and
@@ -108,27 +116,33 @@ def oblique_shock(mach, theta, gamma: float = 1.4) -> dict[str, np.ndarray]:
     Raises:
         DomainError: a subsonic stream, or θ above θ_max(M) (detached shock).
     """
-    mach = as_finite_array(mach, "mach")
-    theta = as_finite_array(theta, "theta")
-    mach, theta = np.broadcast_arrays(mach, theta)
-    _check_supersonic(mach)
-    tmax = theta_max(mach, gamma)
-    bad = theta > tmax
-    if np.any(bad):
+    if check:
+        mach = as_finite_array(mach, "mach")
+        theta = as_finite_array(theta, "theta")
+        mach, theta = np.broadcast_arrays(mach, theta)
+        _check_supersonic(mach)
+    m2 = mach * mach
+    x, detached = _weak_sin2beta(m2, theta, gamma)
+    if np.any(detached):
+        # rounding can flag nearly merged roots at tiny θ: confirm with θ_max
+        tmax = theta_max(mach, gamma)
+        bad = detached & (theta > tmax)
+    if np.any(detached) and np.any(bad):
         raise DomainError(
             f"deflection {theta[bad].flat[0]:.6g} rad at Mach {mach[bad].flat[0]:.6g}{_where(bad)} "
             f"exceeds the attached-shock limit {tmax[bad].flat[0]:.6g} rad (detached shock)"
         )
-    beta = _weak_beta(mach, theta, gamma)
-    mn2 = (mach * np.sin(beta)) ** 2
+    mn2 = m2 * x
     g = gamma
     p_ratio = 1.0 + 2.0 * g / (g + 1.0) * (mn2 - 1.0)
     t_ratio = ((1.0 + (g - 1.0) / 2.0 * mn2) * (2.0 * g / (g - 1.0) * mn2 - 1.0)) / (
         (g + 1.0) ** 2 / (2.0 * (g - 1.0)) * mn2
     )
     mn2_after = (mn2 + 2.0 / (g - 1.0)) / (2.0 * g / (g - 1.0) * mn2 - 1.0)
-    mach2 = np.sqrt(mn2_after) / np.sin(beta - theta)
-    return {"beta": beta, "mach2": mach2, "p_ratio": p_ratio, "t_ratio": t_ratio}
+    sb, cb = np.sqrt(x), np.sqrt(1.0 - x)
+    sin_bt = sb * np.cos(theta) - cb * np.sin(theta)  # sin(β − θ)
+    mach2 = np.sqrt(mn2_after) / sin_bt
+    return {"beta": np.arcsin(sb), "mach2": mach2, "p_ratio": p_ratio, "t_ratio": t_ratio}
 
 
 def nu_max(gamma: float = 1.4) -> float:
@@ -155,7 +169,7 @@ def inverse_prandtl_meyer(nu, gamma: float = 1.4) -> np.ndarray:
     y = (nu_c / numax) ** (2.0 / 3.0)
     m = (1.0 + 1.3604 * y + 0.0962 * y**2 - 0.5127 * y**3) / (1.0 - 0.6722 * y - 0.3278 * y**2)
     lnm = np.log(np.maximum(m, 1.0 + 1e-12))
-    for _ in range(8):
+    for _ in range(6):
         mm = np.exp(lnm)
         f = prandtl_meyer(mm, gamma) - nu_c
         dfdln = np.sqrt(np.maximum(mm**2 - 1.0, 1e-300)) / (1.0 + (gamma - 1.0) / 2.0 * mm**2)
@@ -210,7 +224,7 @@ def turn(mach, pressure, temperature, theta, gamma: float = 1.4):
     t_out = temperature.copy()
     comp = (theta > NO_TURN) & ~vac
     if np.any(comp):
-        s = oblique_shock(mach[comp], theta[comp], gamma)
+        s = oblique_shock(mach[comp], theta[comp], gamma, check=False)
         m_out[comp] = s["mach2"]
         p_out[comp] = pressure[comp] * s["p_ratio"]
         t_out[comp] = temperature[comp] * s["t_ratio"]

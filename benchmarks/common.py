@@ -1,0 +1,51 @@
+"""Benchmark helpers: median timing, result rows, the shared test conditions."""
+
+from __future__ import annotations
+
+import statistics
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def default_cfg():
+    from hvtfc.config import load_config
+
+    return load_config(ROOT / "configs" / "default.toml")
+
+
+def median_time(fn, repeats: int = 5, warmup: int = 1) -> float:
+    """Median wall time [s] of ``fn()`` over ``repeats`` calls after ``warmup`` calls."""
+    for _ in range(warmup):
+        fn()
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t0)
+    return statistics.median(times)
+
+
+def row(name, median_s, baseline=None, baseline_median_s=None, target_s=None, **extra) -> dict:
+    """One benchmark result in the format of artifacts/bench.json."""
+    ratio = None if not baseline_median_s else baseline_median_s / median_s
+    return {
+        "name": name,
+        "median_s": median_s,
+        "baseline": baseline,
+        "baseline_median_s": baseline_median_s,
+        "ratio": ratio,
+        "target_s": target_s,
+        **extra,
+    }
+
+
+def test_conditions(cfg):
+    """The 10,000-condition test set (MODEL.md §8), as arrays (z, v, alpha, elevon)."""
+    from hvtfc.surrogates.testset import test_set
+
+    ts = test_set(cfg)
+    return ts["altitude"], ts["velocity"], ts["alpha"], ts["elevon"]

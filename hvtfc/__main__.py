@@ -1,0 +1,3 @@
+from hvtfc.cli import main
+
+main()

@@ -1,0 +1,78 @@
+"""The ``hvtfc`` command line: a thin layer over the library.
+
+Global options (before the command): ``--config``, ``--artifacts``,
+``--force``, ``--quiet``, ``--debug``. Commands live in the modules of this
+package and register themselves on :data:`app`.
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import typer
+
+from hvtfc import __version__
+from hvtfc.cli import common
+from hvtfc.errors import HvtfcError
+
+app = typer.Typer(
+    name="hvtfc",
+    help="Fast optimal control of a hypersonic vehicle: panel-method aerodynamics, "
+    "TFC and lookup surrogates, simulation and DPIP optimal control.",
+    no_args_is_help=True,
+    add_completion=False,
+    pretty_exceptions_enable=False,
+    rich_markup_mode=None,
+)
+
+
+def _version(value: bool):
+    if value:
+        print(f"hvtfc {__version__}")
+        raise typer.Exit()
+
+
+@app.callback()
+def _global(
+    config: Path = typer.Option(None, "--config", "-c", help="Config TOML file [default: configs/default.toml]."),
+    artifacts: Path = typer.Option(Path("artifacts"), "--artifacts", "-a", help="Folder for pipeline artifacts."),
+    force: bool = typer.Option(False, "--force", help="Rebuild stage outputs even when cached."),
+    quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress bars or status lines."),
+    debug: bool = typer.Option(False, "--debug", help="Show full tracebacks on errors."),
+    version: bool = typer.Option(False, "--version", callback=_version, is_eager=True, help="Print the version."),
+):
+    s = common.state()
+    s.config_path, s.artifacts, s.force, s.quiet, s.debug = config, artifacts, force, quiet, debug
+    s._config = None
+
+
+# Command modules register themselves on import.
+from hvtfc.cli import aero_cmd  # noqa: E402,F401
+
+for _mod in ("surrogates_cmd", "simulate_cmd", "ocp_cmd", "carleman_cmd", "pipeline_cmd"):
+    try:
+        __import__(f"hvtfc.cli.{_mod}")
+    except ModuleNotFoundError as _exc:  # a command module not written yet
+        if _exc.name != f"hvtfc.cli.{_mod}":
+            raise
+
+
+def main() -> None:
+    """Console-script entry point: user errors print one line and exit 2."""
+    debug = "--debug" in sys.argv[1:]
+    try:
+        app()
+    except HvtfcError as exc:
+        if debug:
+            raise
+        sys.stderr.write(f"error: {exc}\n")
+        sys.exit(2)
+    except OSError as exc:  # unwritable output folder, full disk, ...
+        if debug:
+            raise
+        sys.stderr.write(f"error: {exc.strerror or exc}: {exc.filename or ''}".rstrip(": ") + "\n")
+        sys.exit(2)
+    except KeyboardInterrupt:
+        common.err_console.print("interrupted; artifacts already written are intact")
+        sys.exit(130)

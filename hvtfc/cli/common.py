@@ -1,0 +1,120 @@
+"""Shared command-line machinery: global options, console, errors, progress.
+
+Every command reads the global options from :func:`state` and the config
+through :func:`config`; user errors (:class:`hvtfc.errors.HvtfcError`) are
+turned into one line on stderr and exit code 2 by :func:`hvtfc.cli.main`.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from rich.console import Console
+from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
+from rich.table import Table
+
+from hvtfc.config import Config, default_config_path, load_config
+from hvtfc.errors import InputError
+
+
+@dataclass
+class State:
+    config_path: Path | None = None
+    artifacts: Path = Path("artifacts")
+    force: bool = False
+    quiet: bool = False
+    debug: bool = False
+    _config: Config | None = field(default=None, repr=False)
+
+
+_STATE = State()
+console = Console(stderr=False, highlight=False)
+err_console = Console(stderr=True, highlight=False)
+
+
+def state() -> State:
+    return _STATE
+
+
+def config() -> Config:
+    """The loaded config (``--config``, else ``configs/default.toml``)."""
+    s = _STATE
+    if s._config is None:
+        path = s.config_path
+        if path is None:
+            local = Path("configs/default.toml")
+            path = local if local.exists() else default_config_path()
+        s._config = load_config(path)
+    return s._config
+
+
+def info(msg: str) -> None:
+    """A status line (suppressed by --quiet); goes to stderr so stdout stays parseable."""
+    if not _STATE.quiet:
+        err_console.print(msg)
+
+
+def print_json(obj) -> None:
+    """Machine-readable output on stdout."""
+    import sys
+
+    sys.stdout.write(json.dumps(obj, indent=2, default=_json_default) + "\n")
+
+
+def _json_default(o):
+    import numpy as np
+
+    if isinstance(o, np.generic):
+        return o.item()
+    if isinstance(o, np.ndarray):
+        return o.tolist()
+    raise TypeError(type(o).__name__)
+
+
+def parse_list(text: str | None, name: str) -> list[float] | None:
+    """Comma-separated numbers, e.g. ``--alpha 0,0.05,0.1``."""
+    if text is None:
+        return None
+    try:
+        vals = [float(t) for t in text.split(",") if t.strip()]
+    except ValueError:
+        raise InputError(f"--{name} must be comma-separated numbers, got {text!r}") from None
+    if not vals:
+        raise InputError(f"--{name} is empty")
+    return vals
+
+
+def table(title: str, columns: list[str], rows: list[list], fmt: str = "{:.5g}") -> Table:
+    t = Table(title=title, show_lines=False)
+    for c in columns:
+        t.add_column(c, justify="right")
+    for r in rows:
+        t.add_row(*[fmt.format(v) if isinstance(v, float) else ("—" if v is None else str(v)) for v in r])
+    return t
+
+
+@contextlib.contextmanager
+def progress_bar(description: str, total: float = 1.0):
+    """A rich progress bar; yields ``update(desc, fraction)`` (silent with --quiet)."""
+    if _STATE.quiet:
+        yield lambda *a, **k: None
+        return
+    with Progress(
+        TextColumn("[bold]{task.description}"), BarColumn(), TextColumn("{task.percentage:>3.0f}%"),
+        TimeElapsedColumn(), console=err_console, transient=False,
+    ) as prog:
+        task = prog.add_task(description, total=total)
+
+        def update(desc: str | None = None, fraction: float | None = None):
+            kw = {}
+            if desc:
+                kw["description"] = desc
+            if fraction is not None:
+                kw["completed"] = fraction * total
+            prog.update(task, **kw)
+
+        yield update
+        prog.update(task, completed=total)

@@ -1,0 +1,135 @@
+"""Reading condition files and writing result tables (CSV, HDF5, JSON).
+
+Tables are lists of flat dicts (one per row). Output files are written
+atomically (temporary file in the same folder, then ``os.replace``), and the
+format follows the file's extension.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+import os
+import tempfile
+from pathlib import Path
+
+import h5py
+import numpy as np
+
+from hvtfc.errors import InputError
+
+TABLE_EXTENSIONS = (".csv", ".h5", ".hdf5", ".json")
+
+
+def atomic_write(path: str | Path, write, mode: str = "w") -> Path:
+    """Call ``write(file_object_or_path)`` on a temporary file, then move it to ``path``."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        if mode == "path":
+            os.close(fd)
+            write(tmp)
+        else:
+            with os.fdopen(fd, mode, newline="" if "b" not in mode else None) as fh:
+                write(fh)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+    return path
+
+
+def _clean(v):
+    if isinstance(v, (np.floating, float)):
+        v = float(v)
+        return None if math.isnan(v) else v
+    if isinstance(v, np.integer):
+        return int(v)
+    if isinstance(v, np.bool_):
+        return bool(v)
+    return v
+
+
+def rows_to_json(rows: list[dict]) -> str:
+    """JSON text of a table (NaN becomes null)."""
+    return json.dumps([{k: _clean(v) for k, v in r.items()} for r in rows], indent=2)
+
+
+def write_table(rows: list[dict], path: str | Path, units: dict[str, str] | None = None) -> Path:
+    """Write rows to CSV, HDF5 (one dataset per column, with units) or JSON by extension."""
+    path = Path(path)
+    ext = path.suffix.lower()
+    if ext not in TABLE_EXTENSIONS:
+        raise InputError(
+            f"output file {path} has extension {ext or '(none)'!r}; allowed: {', '.join(TABLE_EXTENSIONS)}"
+        )
+    columns = list(rows[0]) if rows else []
+    units = units or {}
+    if ext == ".csv":
+        def w(fh):
+            writer = csv.writer(fh)
+            writer.writerow(columns)
+            for r in rows:
+                writer.writerow(["" if _clean(r[c]) is None else _clean(r[c]) for c in columns])
+        return atomic_write(path, w)
+    if ext == ".json":
+        return atomic_write(path, lambda fh: fh.write(rows_to_json(rows) + "\n"))
+
+    def wh5(tmp):
+        with h5py.File(tmp, "w") as f:
+            for c in columns:
+                vals = [r[c] for r in rows]
+                arr = np.array([np.nan if v is None else v for v in vals], dtype=float)
+                ds = f.create_dataset(c, data=arr)
+                ds.attrs["units"] = units.get(c, "")
+    return atomic_write(path, wh5, mode="path")
+
+
+def read_columns(path: str | Path) -> dict[str, np.ndarray]:
+    """Numeric columns of a CSV file (header row) or an HDF5 file (1-D datasets).
+
+    Raises:
+        InputError: missing, empty or unreadable file, or a non-numeric value
+            (naming the column and row).
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise InputError(f"input file {path} does not exist")
+    ext = path.suffix.lower()
+    if ext in (".h5", ".hdf5"):
+        try:
+            with h5py.File(path, "r") as f:
+                cols = {k: np.asarray(f[k][()], dtype=float).ravel() for k in f if isinstance(f[k], h5py.Dataset)}
+        except (OSError, ValueError, TypeError) as exc:
+            raise InputError(f"input file {path} is not a readable HDF5 table ({exc})") from None
+    elif ext == ".csv":
+        with path.open(newline="") as fh:
+            reader = csv.reader(fh)
+            try:
+                header = [h.strip() for h in next(reader)]
+            except StopIteration:
+                raise InputError(f"input file {path} is empty") from None
+            data = {h: [] for h in header}
+            for lineno, row in enumerate(reader, start=2):
+                if not any(c.strip() for c in row):
+                    continue
+                if len(row) != len(header):
+                    raise InputError(
+                        f"input file {path} line {lineno} has {len(row)} fields, header has {len(header)}"
+                    )
+                for h, c in zip(header, row):
+                    try:
+                        data[h].append(float(c))
+                    except ValueError:
+                        raise InputError(
+                            f"input file {path} line {lineno} column '{h}': {c!r} is not a number"
+                        ) from None
+        cols = {h: np.array(v, dtype=float) for h, v in data.items()}
+    else:
+        raise InputError(f"input file {path} must be .csv, .h5 or .hdf5, not {ext or '(none)'!r}")
+    if not cols or all(len(v) == 0 for v in cols.values()):
+        raise InputError(f"input file {path} has no rows")
+    return cols

@@ -1,0 +1,48 @@
+"""Figures as PNG files (matplotlib, no display needed).
+
+Every figure has a title, axis labels with units and a legend or colour bar;
+files are written atomically.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from hvtfc.io import atomic_write  # noqa: E402
+
+
+def save(fig, path: str | Path) -> Path:
+    """Save a figure atomically as PNG and close it."""
+    path = Path(path)
+    atomic_write(path, lambda tmp: fig.savefig(tmp, format="png", dpi=110, bbox_inches="tight"), mode="path")
+    plt.close(fig)
+    return path
+
+
+def trim_map_figure(cfg, vehicle, path, points: int = 121) -> Path:
+    """Figure 3.5: δe_trim [rad] over Mach × α at sea level; untrimmable points hatched."""
+    from hvtfc.physics.trim import trim
+
+    m = np.linspace(*cfg.domains.mach, points)
+    a = np.linspace(*cfg.domains.alpha, points)
+    mm, aa = np.meshgrid(m, a, indexing="ij")
+    t = trim(vehicle, mm, aa, cfg.constants.p_sl, cfg.constants.t_sl, cfg.constants.gamma)
+    fig, ax = plt.subplots(figsize=(7, 4.5))
+    cs = ax.contourf(mm, aa, t.elevon, levels=21, cmap="viridis")
+    fig.colorbar(cs, ax=ax, label="δe_trim [rad]")
+    ax.contourf(mm, aa, (~t.trimmable).astype(float), levels=[0.5, 1.5], colors="none", hatches=["///"])
+    ax.contour(mm, aa, t.trimmable.astype(float), levels=[0.5], colors="red", linewidths=1.5)
+    lo = cfg.domains.trim_alpha[0]
+    ax.axhline(lo, color="white", ls="--", lw=1, label=f"zero-moment domain α ≥ {lo:g} rad")
+    ax.plot([], [], color="red", label="trim limit |δe| = %.2f rad (hatched: untrimmable)" % vehicle.elevon_limit)
+    ax.set_xlabel("Mach number [-]")
+    ax.set_ylabel("angle of attack α [rad]")
+    ax.set_title(f"Figure 3.5: elevon deflection to trim ({vehicle.name} vehicle)")
+    ax.legend(loc="lower left", fontsize=8)
+    return save(fig, path)

@@ -1,0 +1,89 @@
+"""Oblique shocks and Prandtl-Meyer expansions against NACA 1135 values."""
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from hvtfc.errors import DomainError
+from hvtfc.physics import gasdynamics as gd
+
+DEG = np.pi / 180
+
+
+def test_naca_1135_oblique_shock_m2_theta10():
+    s = gd.oblique_shock(2.0, 10 * DEG)
+    assert s["beta"] / DEG == pytest.approx(39.3139, abs=5e-5)
+    assert s["p_ratio"] == pytest.approx(1.70658, abs=5e-6)
+    assert s["mach2"] == pytest.approx(1.64052, abs=5e-6)
+
+
+def test_textbook_shock_m3_theta20():
+    """Anderson, Modern Compressible Flow: M = 3, θ = 20°: β = 37.76°, p2/p1 = 3.77, M2 = 1.99."""
+    s = gd.oblique_shock(3.0, 20 * DEG)
+    assert s["beta"] / DEG == pytest.approx(37.76, abs=0.01)
+    assert s["p_ratio"] == pytest.approx(3.77, abs=0.01)
+    assert s["mach2"] == pytest.approx(1.99, abs=0.01)
+
+
+def test_normal_shock_limit_temperature_ratio():
+    """As θ -> 0 the shock weakens to a Mach wave: both ratios -> 1."""
+    s = gd.oblique_shock(4.0, 1e-9)
+    assert s["p_ratio"] == pytest.approx(1.0, abs=1e-7)
+    assert s["t_ratio"] == pytest.approx(1.0, abs=1e-7)
+    assert s["beta"] == pytest.approx(gd.mach_angle(4.0), abs=1e-6)
+
+
+def test_prandtl_meyer_values():
+    assert gd.prandtl_meyer(2.0) / DEG == pytest.approx(26.3798, abs=5e-5)
+    assert gd.nu_max() / DEG == pytest.approx(130.454, abs=5e-4)
+    assert gd.prandtl_meyer(1.0) == 0.0
+    # NACA 1135 table: nu(1.5) = 11.905 deg, nu(3) = 49.757 deg, nu(5) = 76.920 deg
+    np.testing.assert_allclose(gd.prandtl_meyer([1.5, 3.0, 5.0]) / DEG, [11.905, 49.757, 76.920], atol=1e-3)
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.floats(1.0001, 500.0))
+def test_inverse_prandtl_meyer_round_trip(m):
+    assert gd.inverse_prandtl_meyer(gd.prandtl_meyer(m)) == pytest.approx(m, rel=1e-10)
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.floats(1.05, 20.0), st.floats(1e-6, 0.999))
+def test_weak_beta_satisfies_theta_beta_mach(m, frac):
+    theta = frac * gd.theta_max(m)
+    beta = gd.oblique_shock(m, theta)["beta"]
+    assert gd.theta_from_beta(m, beta) == pytest.approx(theta, abs=1e-12)
+    assert gd.mach_angle(m) <= beta <= gd.beta_max(m)
+
+
+def test_vacuum_limit():
+    m2, p2, t2 = gd.turn(7.0, 100.0, 500.0, -60 * DEG)
+    assert np.isinf(m2) and p2 == 0.0 and t2 == 0.0
+    # a stream at vacuum stays at vacuum whatever the turn
+    m3, p3, _ = gd.turn(np.inf, 0.0, 0.0, 5 * DEG)
+    assert np.isinf(m3) and p3 == 0.0
+
+
+def test_expansion_isentropic_ratios():
+    e = gd.expansion(2.0, -10 * DEG)
+    assert gd.prandtl_meyer(e["mach2"]) == pytest.approx(gd.prandtl_meyer(2.0) + 10 * DEG, abs=1e-12)
+    b1, b2 = gd.isentropic_t_ratio(2.0), gd.isentropic_t_ratio(e["mach2"])
+    assert e["p_ratio"] == pytest.approx((b1 / b2) ** 3.5, rel=1e-13)
+
+
+def test_turn_dispatch_and_no_turn():
+    m, p, t = gd.turn([3.0, 3.0, 3.0], 1.0, 1.0, [0.1, -0.1, 1e-15])
+    assert p[0] > 1 and p[1] < 1 and p[2] == 1.0 and m[2] == 3.0
+
+
+def test_detached_shock_is_an_error():
+    with pytest.raises(DomainError, match=r"detached shock"):
+        gd.oblique_shock([3.0, 2.0], [0.1, 30 * DEG])
+    with pytest.raises(DomainError, match=r"index 1"):
+        gd.oblique_shock([3.0, 2.0], [0.1, 30 * DEG])
+
+
+def test_subsonic_is_an_error():
+    with pytest.raises(DomainError, match=r"mach = 0.9 at index 1 is not supersonic"):
+        gd.turn([2.0, 0.9], 1.0, 1.0, 0.1)

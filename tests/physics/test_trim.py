@@ -1,0 +1,52 @@
+"""Trim: zero moment at δe_trim, the reference values, stability of the two variants."""
+
+import numpy as np
+import pytest
+
+from hvtfc.errors import DomainError
+from hvtfc.physics.panel import panel_method
+from hvtfc.physics.trim import static_margin_sign, trim
+
+P_SL, T_SL = 2116.22, 518.67
+
+
+def test_reference_60000ft(vehicle, atmosphere):
+    delta, phi = atmosphere.ratios(60000.0)
+    mach = 5000.0 / atmosphere.speed_of_sound(60000.0)
+    t = trim(vehicle, mach, 0.0, delta * P_SL, phi * T_SL)
+    assert t.elevon == pytest.approx(0.13105, abs=5e-6)
+    assert t.elevon == pytest.approx(0.131, abs=1e-3)
+
+
+def test_reference_sea_level(vehicle):
+    t = trim(vehicle, 5.0, 0.05)
+    assert t.elevon == pytest.approx(0.115762, abs=1e-6)
+    assert t.t_max / T_SL == pytest.approx(1.395282, abs=1e-6)
+
+
+def test_moment_is_zero_at_trim(vehicle):
+    rng = np.random.default_rng(1)
+    m = rng.uniform(3, 7, 500)
+    a = rng.uniform(-0.10, 0.21, 500)
+    t = trim(vehicle, m, a)
+    assert t.trimmable.all()
+    r = panel_method(vehicle, m, a, t.elevon, P_SL, T_SL)
+    scale = np.abs(panel_method(vehicle, m, a, 0.0, P_SL, T_SL).moment_body)
+    assert np.max(np.abs(r.moment) / scale) < 1e-10
+    np.testing.assert_allclose(r.lift, t.lift, rtol=1e-13)
+    np.testing.assert_allclose(r.drag, t.drag, rtol=1e-13)
+
+
+def test_untrimmable_is_flagged_not_clamped(vehicle):
+    t = trim(vehicle, [7.0, 5.0], [-0.21, 0.05])
+    assert not t.trimmable[0] and t.trimmable[1]
+    assert np.isnan(t.elevon[0]) and np.isnan(t.lift[0])
+    with pytest.raises(DomainError, match=r"Mach 7, alpha -0.21 rad at index 0 cannot be trimmed"):
+        trim(vehicle, [7.0, 5.0], [-0.21, 0.05], strict=True)
+
+
+def test_stable_and_unstable_variants(vehicle, unstable_vehicle):
+    m = np.array([3.0, 5.0, 7.0])
+    a = np.array([0.0, 0.05, 0.1])
+    assert np.all(static_margin_sign(vehicle, m, a) < 0)
+    assert np.all(static_margin_sign(unstable_vehicle, m, a) > 0)
