@@ -1,0 +1,407 @@
+"""Discrete-time optimal control problems for the DPIP solver.
+
+A problem has ``N`` nodes: states ``X[k]`` for ``k = 0 .. N-1`` (array
+``(N, n)``) and controls ``U[k]`` for the ``K = N - 1`` stages ``k = 0 .. N-2``
+(array ``(K, m)``), linked by ``X[k+1] = f(X[k], U[k], k)`` from a fixed
+initial state ``X[0] = x0``.  It minimises
+
+    J = sum_{k=0}^{N-2} l(X[k], U[k], k) + lf(X[N-1])
+
+subject to stage inequalities ``g(X[k], U[k], k) <= 0`` (``p`` per stage),
+stage equalities ``h(X[k], U[k], k) = 0`` (``q`` per stage) and terminal
+equalities ``hf(X[N-1]) = 0`` (``r`` of them).
+
+Calling convention
+------------------
+Every *stage* callable is vectorised over nodes: it receives ``X`` of shape
+``(R, n)``, ``U`` of shape ``(R, m)`` and ``k`` of shape ``(R,)`` (integer node
+indices, row ``i`` belongs to node ``k[i]``) and returns arrays whose leading
+axis has length ``R``.  ``R`` is *not* always ``N - 1``: the forward rollout
+calls the dynamics one node at a time (``R = 1``) and the finite-difference
+fallbacks call them on stacked perturbed copies (``R = 2 (n+m) (N-1)``), so a
+callable must use ``k`` (never the row position) for node-dependent behaviour.
+
+Shapes returned (``R`` rows):
+
+===================  ==========================================================
+``dynamics``         ``(R, n)``
+``dynamics_jac``     ``(fx (R, n, n), fu (R, n, m))``
+``dynamics_hess``    ``(fxx (R, n, n, n), fxu (R, n, n, m), fuu (R, n, m, m))``,
+                     ``fxx[r, i, a, b] = d2 f_i / dx_a dx_b``
+``stage_cost``       ``(R,)``
+``stage_cost_grad``  ``(lx (R, n), lu (R, m))``
+``stage_cost_hess``  ``(lxx (R, n, n), lxu (R, n, m), luu (R, m, m))``
+``ineq``             ``(R, p)`` (``g <= 0``)
+``ineq_jac``         ``(gx (R, p, n), gu (R, p, m))``
+``ineq_hess``        ``(gxx (R, p, n, n), gxu (R, p, n, m), guu (R, p, m, m))``
+``eq``               ``(R, q)``
+``eq_jac``           ``(hx (R, q, n), hu (R, q, m))``
+===================  ==========================================================
+
+Terminal callables take one state ``x`` of shape ``(n,)``:
+``terminal_cost(x) -> float``, ``terminal_cost_grad(x) -> (n,)``,
+``terminal_cost_hess(x) -> (n, n)``, ``terminal_eq(x) -> (r,)``,
+``terminal_eq_jac(x) -> (r, n)``.
+
+Any derivative left ``None`` is obtained by central finite differences,
+vectorised across nodes (one stacked call per derivative), unless the solver
+option ``finite_differences`` is off.
+
+Node-dependent constraints
+--------------------------
+The number of inequality constraints ``p`` is the same at every stage.  A
+constraint that is inactive at a node (e.g. a zone that only exists over an
+interval) should return a fixed negative value there (``-1.0`` is a good
+choice) with zero Jacobian; its dual then goes to zero and it has no effect.
+Switching a constraint on and off by the *state* (rather than by ``k``) makes
+the problem discontinuous; smooth the switch or freeze it per iteration in the
+caller.
+
+State constraints
+-----------------
+A constraint ``c(x) <= 0`` on a state alone has no ``u``-Jacobian at its own
+node, so it cannot shape that node's control.  :func:`next_state_constraint`
+imposes it on ``X[k+1]`` through ``X[k+1] = f(X[k], U[k], k)`` as the stage
+constraint ``c(f(X[k], U[k], k), k+1) <= 0`` with chain-rule Jacobians; this
+covers nodes ``1 .. N-1`` (node 0 is fixed).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from hvtfc.errors import InputError
+
+__all__ = [
+    "Problem",
+    "StageFn",
+    "control_box_constraint",
+    "fd_stage_jacobian",
+    "fd_vector_jacobian",
+    "next_state_constraint",
+    "rollout",
+    "stack_constraints",
+]
+
+Array = NDArray[np.float64]
+StageFn = Callable[[Array, Array, NDArray[np.int_]], Any]
+"""A stage callable ``F(X (R, n), U (R, m), k (R,)) -> array(s) with leading axis R``."""
+
+_EPS = np.finfo(float).eps
+FD_REL_STEP_JAC = _EPS ** (1.0 / 3.0)
+"""Default relative step of a first central difference (about 6e-6)."""
+FD_REL_STEP_HESS = _EPS ** (1.0 / 4.0)
+"""Default relative step when differencing a finite-difference Jacobian (about 1.2e-4)."""
+
+_OPTIONAL_CALLABLES = (
+    "terminal_cost",
+    "dynamics_jac",
+    "dynamics_hess",
+    "stage_cost_grad",
+    "stage_cost_hess",
+    "terminal_cost_grad",
+    "terminal_cost_hess",
+    "ineq",
+    "ineq_jac",
+    "ineq_hess",
+    "eq",
+    "eq_jac",
+    "terminal_eq",
+    "terminal_eq_jac",
+    "in_domain",
+)
+
+
+@dataclass(frozen=True, eq=False)
+class Problem:
+    """A discrete-time optimal control problem (see the module docstring).
+
+    Parameters
+    ----------
+    x0:
+        Initial state, shape ``(n,)``; fixed.
+    N:
+        Number of nodes (``N >= 2``); there are ``N - 1`` controls.
+    dynamics:
+        ``f(X, U, k) -> X_next``, vectorised over nodes.
+    stage_cost:
+        ``l(X, U, k) -> (R,)``.
+    terminal_cost:
+        ``lf(x) -> float`` on the last state; ``None`` means zero.
+    dynamics_jac, dynamics_hess:
+        Partials of ``f``; ``None`` means finite differences.  The second
+        partials are used only with ``hessian="full"``.
+    stage_cost_grad, stage_cost_hess, terminal_cost_grad, terminal_cost_hess:
+        Partials of the costs; ``None`` means finite differences.
+    ineq, ineq_jac, ineq_hess:
+        Stage inequalities ``g <= 0`` and partials.  ``ineq_hess`` is
+        optional and, when given, used only with ``hessian="full"``;
+        otherwise the constraint curvature is dropped (Gauss-Newton in the
+        constraints), which changes the convergence rate, not the solution.
+    eq, eq_jac:
+        Stage equalities ``h = 0`` and Jacobians (augmented Lagrangian).
+    terminal_eq, terminal_eq_jac:
+        Terminal equalities ``hf(x_{N-1}) = 0`` and Jacobian (augmented
+        Lagrangian).
+    in_domain:
+        Optional domain check ``in_domain(X (N, n), U (N-1, m))`` on a whole
+        trajectory, returning a bool or a bool array (all must be true) or
+        raising :class:`~hvtfc.errors.DomainError`.  The solver never accepts
+        a trajectory that fails it.
+    name:
+        Label used in messages.
+    """
+
+    x0: Array
+    N: int
+    dynamics: StageFn
+    stage_cost: StageFn
+    terminal_cost: Callable[[Array], float] | None = None
+    dynamics_jac: StageFn | None = None
+    dynamics_hess: StageFn | None = None
+    stage_cost_grad: StageFn | None = None
+    stage_cost_hess: StageFn | None = None
+    terminal_cost_grad: Callable[[Array], Array] | None = None
+    terminal_cost_hess: Callable[[Array], Array] | None = None
+    ineq: StageFn | None = None
+    ineq_jac: StageFn | None = None
+    ineq_hess: StageFn | None = None
+    eq: StageFn | None = None
+    eq_jac: StageFn | None = None
+    terminal_eq: Callable[[Array], Array] | None = None
+    terminal_eq_jac: Callable[[Array], Array] | None = None
+    in_domain: Callable[[Array, Array], Any] | None = None
+    name: str = "ocp"
+
+    def __post_init__(self) -> None:
+        x0 = np.array(self.x0, dtype=float)
+        if x0.ndim != 1 or x0.size == 0:
+            raise InputError(f"{self.name}: x0 must be a non-empty 1-D array, got shape {x0.shape}")
+        if not np.all(np.isfinite(x0)):
+            raise InputError(f"{self.name}: x0 has non-finite entries")
+        x0.setflags(write=False)
+        object.__setattr__(self, "x0", x0)
+        if isinstance(self.N, bool) or not isinstance(self.N, (int, np.integer)) or self.N < 2:
+            raise InputError(f"{self.name}: N must be an integer >= 2, got {self.N!r}")
+        object.__setattr__(self, "N", int(self.N))
+        for attr in ("dynamics", "stage_cost"):
+            if not callable(getattr(self, attr)):
+                raise InputError(f"{self.name}: {attr} must be callable")
+        for attr in _OPTIONAL_CALLABLES:
+            val = getattr(self, attr)
+            if val is not None and not callable(val):
+                raise InputError(f"{self.name}: {attr} must be callable or None")
+        if self.ineq is None and (self.ineq_jac is not None or self.ineq_hess is not None):
+            raise InputError(f"{self.name}: ineq_jac/ineq_hess given without ineq")
+        if self.eq is None and self.eq_jac is not None:
+            raise InputError(f"{self.name}: eq_jac given without eq")
+        if self.terminal_eq is None and self.terminal_eq_jac is not None:
+            raise InputError(f"{self.name}: terminal_eq_jac given without terminal_eq")
+
+    @property
+    def n(self) -> int:
+        """State dimension."""
+        return int(self.x0.size)
+
+    @property
+    def nodes(self) -> NDArray[np.int_]:
+        """Stage node indices ``0 .. N-2``."""
+        return np.arange(self.N - 1)
+
+
+# ---------------------------------------------------------------------------
+# Finite differences
+# ---------------------------------------------------------------------------
+
+
+def _steps(Z: Array, rel: float) -> Array:
+    return rel * np.maximum(1.0, np.abs(Z))
+
+
+def fd_stage_jacobian(
+    F: StageFn, X: ArrayLike, U: ArrayLike, k: ArrayLike, rel_step: float | None = None
+) -> tuple[Array, Array]:
+    """Central-difference Jacobians of a stage function, vectorised across nodes.
+
+    ``F(X, U, k)`` returns an array of shape ``(R, ...)``; the result is
+    ``(Fx (R, ..., n), Fu (R, ..., m))``.  All ``2 (n + m)`` perturbed copies
+    are stacked along the node axis and evaluated in ONE call of ``F``; the
+    step of component ``j`` at row ``i`` is ``rel_step * max(1, |z_ij|)``.
+    """
+    X = np.asarray(X, dtype=float)
+    U = np.asarray(U, dtype=float)
+    k = np.asarray(k)
+    rel = FD_REL_STEP_JAC if rel_step is None else float(rel_step)
+    R, n = X.shape
+    m = U.shape[1]
+    nz = n + m
+    Z = np.concatenate([X, U], axis=1)  # (R, nz)
+    H = _steps(Z, rel)  # (R, nz)
+    # stack: (2, nz, R, nz) -> rows
+    P = np.broadcast_to(Z, (2, nz, R, nz)).copy()
+    idx = np.arange(nz)
+    P[0, idx, :, idx] += H.T
+    P[1, idx, :, idx] -= H.T
+    P = P.reshape(2 * nz * R, nz)
+    kk = np.tile(k, 2 * nz)
+    out = np.asarray(F(P[:, :n], P[:, n:], kk), dtype=float)
+    out = out.reshape((2, nz, R) + out.shape[1:])
+    D = (out[0] - out[1]) / (2.0 * H.T.reshape((nz, R) + (1,) * (out.ndim - 3)))
+    # D: (nz, R, ...) -> (R, ..., nz)
+    D = np.moveaxis(D, 0, -1)
+    return np.ascontiguousarray(D[..., :n]), np.ascontiguousarray(D[..., n:])
+
+
+def fd_vector_jacobian(
+    F: Callable[[Array], Any], x: ArrayLike, rel_step: float | None = None
+) -> Array:
+    """Central-difference Jacobian of ``F(x)`` (scalar or array) w.r.t. ``x (n,)``.
+
+    Returns an array of shape ``F(x).shape + (n,)``.
+    """
+    x = np.asarray(x, dtype=float)
+    rel = FD_REL_STEP_JAC if rel_step is None else float(rel_step)
+    h = _steps(x, rel)
+    cols = []
+    for j in range(x.size):
+        e = np.zeros_like(x)
+        e[j] = h[j]
+        cols.append((np.asarray(F(x + e), float) - np.asarray(F(x - e), float)) / (2.0 * h[j]))
+    return np.stack(cols, axis=-1)
+
+
+# ---------------------------------------------------------------------------
+# Rollout
+# ---------------------------------------------------------------------------
+
+
+def rollout(problem: Problem, U: ArrayLike) -> Array:
+    """Simulate ``X[k+1] = f(X[k], U[k], k)`` from ``problem.x0``; returns ``X (N, n)``.
+
+    Raises whatever the dynamics raise (e.g. :class:`~hvtfc.errors.DomainError`).
+    """
+    U = np.asarray(U, dtype=float)
+    if U.ndim != 2 or U.shape[0] != problem.N - 1:
+        raise InputError(f"U must have shape (N-1, m) = ({problem.N - 1}, m), got {U.shape}")
+    X = np.empty((problem.N, problem.n))
+    X[0] = problem.x0
+    for k in range(problem.N - 1):
+        X[k + 1] = np.asarray(problem.dynamics(X[k : k + 1], U[k : k + 1], np.array([k])))[0]
+    return X
+
+
+# ---------------------------------------------------------------------------
+# Constraint builders
+# ---------------------------------------------------------------------------
+
+
+def next_state_constraint(
+    c: Callable[[Array, NDArray[np.int_]], Any],
+    dynamics: StageFn,
+    c_jac: Callable[[Array, NDArray[np.int_]], Any] | None = None,
+    dynamics_jac: StageFn | None = None,
+    rel_step: float | None = None,
+) -> tuple[StageFn, StageFn]:
+    """Turn a state constraint on the next node into a stage constraint.
+
+    Given ``c(X, j) -> (R, p)`` with ``c <= 0`` required at state ``X`` of node
+    ``j`` (and optionally ``c_jac(X, j) -> (R, p, n)``), return the stage pair
+    ``(g, g_jac)`` with
+
+        g(X, U, k)     = c(f(X, U, k), k + 1)
+        g_jac(X, U, k) = (c_x(f) @ f_x,  c_x(f) @ f_u)
+
+    so the constraint on ``X[k+1]`` has a ``u``-Jacobian at stage ``k``.
+    Missing Jacobians are obtained by central differences (vectorised); the
+    second partials are not formed (the solver treats them as Gauss-Newton).
+    """
+
+    def g(X: Array, U: Array, k: NDArray[np.int_]) -> Array:
+        Xn = np.asarray(dynamics(X, U, k), dtype=float)
+        return np.asarray(c(Xn, np.asarray(k) + 1), dtype=float)
+
+    def g_jac(X: Array, U: Array, k: NDArray[np.int_]) -> tuple[Array, Array]:
+        X = np.asarray(X, dtype=float)
+        U = np.asarray(U, dtype=float)
+        k = np.asarray(k)
+        if dynamics_jac is None:
+            fx, fu = fd_stage_jacobian(dynamics, X, U, k, rel_step)
+        else:
+            fx, fu = (np.asarray(a, dtype=float) for a in dynamics_jac(X, U, k))
+        Xn = np.asarray(dynamics(X, U, k), dtype=float)
+        if c_jac is None:
+            zero_u = np.zeros((Xn.shape[0], 0))
+            cx, _ = fd_stage_jacobian(lambda Y, _V, j: c(Y, j), Xn, zero_u, k + 1, rel_step)
+        else:
+            cx = np.asarray(c_jac(Xn, k + 1), dtype=float)
+        return np.einsum("rpi,rij->rpj", cx, fx), np.einsum("rpi,rij->rpj", cx, fu)
+
+    return g, g_jac
+
+
+def control_box_constraint(
+    lower: ArrayLike | None, upper: ArrayLike | None, m: int
+) -> tuple[StageFn, StageFn]:
+    """Box ``lower <= u <= upper`` as a stage pair ``(g, g_jac)``.
+
+    ``lower``/``upper`` are ``None`` or arrays broadcastable to ``(m,)``;
+    non-finite entries mean "no bound" and are left out, so
+    ``g = [u_i - upper_i (finite upper), lower_i - u_i (finite lower)]``.
+    """
+    lo = np.full(m, -np.inf) if lower is None else np.broadcast_to(np.asarray(lower, float), (m,))
+    hi = np.full(m, np.inf) if upper is None else np.broadcast_to(np.asarray(upper, float), (m,))
+    if np.any(lo > hi):
+        raise InputError("control_box_constraint: lower > upper")
+    iu = np.flatnonzero(np.isfinite(hi))
+    il = np.flatnonzero(np.isfinite(lo))
+    if iu.size + il.size == 0:
+        raise InputError("control_box_constraint: no finite bound")
+    hi_f, lo_f = hi[iu].copy(), lo[il].copy()
+    p = iu.size + il.size
+    J = np.zeros((p, m))
+    J[np.arange(iu.size), iu] = 1.0
+    J[iu.size + np.arange(il.size), il] = -1.0
+
+    def g(X: Array, U: Array, k: NDArray[np.int_]) -> Array:
+        U = np.asarray(U, dtype=float)
+        return np.concatenate([U[:, iu] - hi_f, lo_f - U[:, il]], axis=1)
+
+    def g_jac(X: Array, U: Array, k: NDArray[np.int_]) -> tuple[Array, Array]:
+        R = np.asarray(U).shape[0]
+        n = np.asarray(X).shape[1]
+        return np.zeros((R, p, n)), np.broadcast_to(J, (R, p, m)).copy()
+
+    return g, g_jac
+
+
+def stack_constraints(
+    *pairs: tuple[StageFn, StageFn | None],
+) -> tuple[StageFn, StageFn | None]:
+    """Concatenate stage constraint pairs ``(g_i, g_jac_i)`` along the constraint axis.
+
+    If any ``g_jac_i`` is ``None`` the stacked Jacobian is ``None`` (the
+    solver then differences the whole stack).
+    """
+    if not pairs:
+        raise InputError("stack_constraints: nothing to stack")
+    gs: Sequence[StageFn] = [p[0] for p in pairs]
+    js = [p[1] for p in pairs]
+
+    def g(X: Array, U: Array, k: NDArray[np.int_]) -> Array:
+        return np.concatenate([np.asarray(gi(X, U, k), dtype=float) for gi in gs], axis=1)
+
+    if any(j is None for j in js):
+        return g, None
+
+    def g_jac(X: Array, U: Array, k: NDArray[np.int_]) -> tuple[Array, Array]:
+        parts = [j(X, U, k) for j in js]  # type: ignore[misc]
+        gx = np.concatenate([np.asarray(a[0], dtype=float) for a in parts], axis=1)
+        gu = np.concatenate([np.asarray(a[1], dtype=float) for a in parts], axis=1)
+        return gx, gu
+
+    return g, g_jac
