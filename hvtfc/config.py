@@ -83,9 +83,10 @@ class MeshCfg:
 
 @dataclass(frozen=True)
 class TFCCfg:
-    basis: int = rng(1, 60)
-    basis_zero_moment: int = rng(1, 60)
-    basis_four_input: int = rng(1, 30)
+    basis: tuple[int, int, int] = rng(1, 60)  # (M, alpha, elevon)
+    basis_zero_moment: tuple[int, int] = rng(1, 60)  # (M, alpha)
+    basis_temperature: tuple[int, int] = rng(1, 60)  # (M, alpha)
+    basis_four_input: tuple[int, int, int, int] = rng(1, 30)  # (z, v, alpha, elevon)
     basis_sweep: tuple[int, ...] = rng(1, 60)
 
 

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import contextlib
 import json
+import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -31,7 +32,7 @@ class State:
 
 
 _STATE = State()
-console = Console(stderr=False, highlight=False)
+console = Console(stderr=False, highlight=False, width=None if sys.stdout.isatty() else 150)
 err_console = Console(stderr=True, highlight=False)
 
 
@@ -118,3 +119,23 @@ def progress_bar(description: str, total: float = 1.0):
 
         yield update
         prog.update(task, completed=total)
+
+
+def run_stage_cli(name: str, options: dict | None = None):
+    """Run one pipeline stage with a progress bar; prints whether it was cached or built."""
+    import time
+
+    from hvtfc.pipeline.stage import run_stage
+
+    s = state()
+    cfg = config()
+    t0 = time.perf_counter()
+    with progress_bar(name) as update:
+        result = run_stage(name, cfg, s.artifacts, force=s.force, options=options, progress=update)
+    dt = time.perf_counter() - t0
+    if result.cached:
+        info(f"{name}: cached ({result.path}, key {result.artifact.key[:12]})")
+    else:
+        why = f"; {result.note}" if result.note else ""
+        info(f"{name}: built {result.path} in {dt:.2f} s{why}")
+    return result

@@ -40,7 +40,8 @@ class Stage:
         filename: output file inside the artifacts folder.
         sections: config sections its output depends on.
         inputs: names of the stages whose artifacts it reads.
-        func: ``func(cfg, inputs, options, progress) -> StageOutput``.
+        func: ``func(cfg, inputs, options, progress, artifacts=folder) -> StageOutput``
+            (figures go below ``artifacts/figures``).
         description: one line for ``hvtfc status`` and the docs.
     """
 
@@ -158,7 +159,9 @@ def run_stage(
             note = "forced rebuild" if existing.key == key else "config or inputs changed"
         except ArtifactError as exc:
             note = f"rebuilding: {exc}"
-    out: StageOutput = stage.func(cfg, inputs, options, progress or (lambda *a, **k: None))
+    out: StageOutput = stage.func(
+        cfg, inputs, options, progress or (lambda *a, **k: None), artifacts=artifacts
+    )
     artifact = Artifact(stage=name, key=key, data=out.data, units=out.units, meta=out.meta)
     provenance = {
         "config_section": cfg.section(*stage.sections),

@@ -120,6 +120,16 @@ def _json_default(o):
     raise TypeError(f"not JSON serialisable: {type(o).__name__}")
 
 
+def _storable(value) -> np.ndarray:
+    """An array h5py can store: unicode strings become UTF-8 bytes."""
+    arr = np.asarray(value)
+    if arr.dtype.kind == "U":
+        arr = np.char.encode(arr, "utf-8")
+    if arr.dtype.kind == "O":
+        raise ValueError(f"cannot store an object array ({arr.dtype})")
+    return arr
+
+
 def write_artifact(
     path: str | Path,
     artifact: Artifact,
@@ -136,7 +146,7 @@ def write_artifact(
     missing = [k for k in artifact.data if k not in artifact.units]
     if missing:
         raise ValueError(f"datasets without units: {', '.join(missing)}")
-    data = {k: np.asarray(v) for k, v in artifact.data.items()}
+    data = {k: _storable(v) for k, v in artifact.data.items()}
     meta_json = json.dumps(artifact.meta, sort_keys=True, default=_json_default)
     checksum = _checksum(data, artifact.units, meta_json)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)

@@ -1,0 +1,92 @@
+"""Surrogate stages from the shell: build-mesh, fit-xi, build-lookup, compare."""
+
+from __future__ import annotations
+
+import numpy as np
+import typer
+
+from hvtfc.cli import app
+from hvtfc.cli.common import console, print_json, run_stage_cli, state, table
+from hvtfc.errors import InputError
+
+
+@app.command("build-mesh")
+def build_mesh():
+    """Panel-method values on the Chebyshev–Gauss–Lobatto meshes (full state, zero moment, four input)."""
+    run_stage_cli("build-mesh")
+
+
+@app.command("fit-xi")
+def fit_xi(
+    basis: int = typer.Option(None, "--basis", help="N_L for every input of every fit [default: the config's per-input values]."),
+):
+    """TFC weights ξ for every output of every mesh (needs build-mesh)."""
+    if basis is not None and not 1 <= basis <= 30:
+        raise InputError(f"--basis {basis} must lie in [1, 30]")
+    r = run_stage_cli("fit-xi", {"basis": basis} if basis is not None else {})
+    rows = []
+    for name in ("full", "temperature", "trim", "four"):
+        m = r.artifact.meta[name]
+        for out, rmax in m["residual_max"].items():
+            rows.append([name, "×".join(map(str, m["basis"])), m["manifolds"], out, rmax, m["residual_rms"][out]])
+    if not state().quiet:
+        console.print(table("fit residuals at the collocation points", ["fit", "basis", "manifolds", "output", "max", "RMS"], rows))
+
+
+@app.command("build-lookup")
+def build_lookup():
+    """Evenly spaced lookup tables: four-input, Mach, and zero-moment."""
+    run_stage_cli("build-lookup")
+
+
+@app.command()
+def compare(json_out: bool = typer.Option(False, "--json", help="Print Tables 3.3 and 3.4 as JSON.")):
+    """Tables 3.3 and 3.4: accuracy and speed of every method on the test set (needs fit-xi, build-lookup)."""
+    r = run_stage_cli("compare")
+    meta = r.artifact.meta
+    if json_out:
+        print_json({
+            "table_3_3": [{k: row[k] for k in ("basis", "manifolds", "bytes", "lift_mae", "time_s")} for row in meta["table_3_3"]],
+            "table_3_4": [{k: row[k] for k in ("method", "time_s", "lift_mae", "drag_mae", "moment_mae")} for row in meta["table_3_4"]],
+        })
+        return
+    rows = [[r_["basis"], r_["manifolds"], r_["bytes"], r_["lift_mae"], r_["thesis_lift_mae"], r_["time_s"], r_["thesis_time_s"]]
+            for r_ in meta["table_3_3"]]
+    console.print(table("Table 3.3: three-input TFC against N_L (thesis beside)",
+                        ["N_L", "manifolds", "bytes", "lift MAE", "thesis", "time [s]", "thesis [s]"], rows))
+    cols = ["method", "time [s]", "thesis", "lift MAE", "thesis", "drag MAE", "thesis", "moment MAE", "thesis"]
+    rows = [[r_["method"], r_["time_s"], r_["thesis_time_s"], r_["lift_mae"], r_["thesis_lift_mae"],
+             r_["drag_mae"], r_["thesis_drag_mae"], r_["moment_mae"], r_["thesis_moment_mae"]] for r_ in meta["table_3_4"]]
+    console.print(table(f"Table 3.4: methods on {meta['samples']} test conditions (thesis beside)", cols, rows))
+    t = meta["temperature"]
+    console.print(
+        f"T_max error [R]: separate forward-panel fits MAE {t['separate_mae_R']:.3g}, max {t['separate_max_R']:.3g}; "
+        f"one smooth fit MAE {t['smooth_mae_R']:.3g}, max {t['smooth_max_R']:.3g}; "
+        f"near the kink: {t['kink_separate_max_R']:.3g} vs {t['kink_smooth_max_R']:.3g}"
+    )
+
+
+def surrogate_rows(cfg, method, vehicle, z, mach, alpha, elevon, trim):
+    """Rows like the direct model's for a surrogate (pressures are not modelled: empty)."""
+    from hvtfc.surrogates.models import load_aero
+
+    model = load_aero(method, cfg, state().artifacts, vehicle)
+    atm = model.atmosphere
+    v = mach * atm.speed_of_sound(z)
+    nan = np.full(len(z), np.nan)
+    if trim:
+        r = model.trimmed(z, v, alpha)
+        vals = dict(r.values)
+        vals["elevon_trim"] = vals.pop("elevon")
+        vals["moment"] = np.zeros(len(z))
+        e = vals["elevon_trim"]
+    else:
+        vals = dict(model.full(z, v, alpha, elevon).values)
+        e = elevon
+    out = {"altitude_ft": z, "mach": mach, "alpha": alpha, "elevon": e}
+    for p in ("p_upper", "p_lower", "p_nacelle", "p_aft", "p_elevon_upper", "p_elevon_lower"):
+        out[p] = nan
+    out.update({k: vals[k] for k in ("t_max", "lift", "drag", "moment")})
+    if trim:
+        out["elevon_trim"] = vals["elevon_trim"]
+    return [{k: float(np.asarray(val)[i]) for k, val in out.items()} for i in range(len(z))]

@@ -1,0 +1,163 @@
+"""Surrogate stages: build-mesh, fit-xi, build-lookup, compare (thesis §3)."""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from hvtfc.errors import InputError
+from hvtfc.physics import vehicle_from_config
+from hvtfc.pipeline.stage import Stage, StageOutput, register
+from hvtfc.surrogates import meshes
+from hvtfc.surrogates.lookup import LookupTable
+from hvtfc.surrogates.tfc import TFCSurrogate
+
+MESH_SECTIONS = ("constants", "atmosphere", "vehicle", "domains", "mesh")
+
+
+# ----------------------------------------------------------------- build-mesh
+def build_mesh(cfg, inputs, options, progress, artifacts=None):
+    m = cfg.mesh
+    built = meshes.build_all(
+        cfg, meshes.cgl_axes, {"full": m.full_state, "trim": m.zero_moment, "four": m.four_input}, progress
+    )
+    data, units = meshes.flatten(built)
+    meta = {k: [len(a) for a in v["axes"].values()] for k, v in built.items()}
+    return StageOutput(data, units, {"mesh_sizes": meta})
+
+
+register(Stage("build-mesh", "mesh.h5", MESH_SECTIONS, (), build_mesh,
+               "panel-method values on the Chebyshev-Gauss-Lobatto meshes"))
+
+
+# --------------------------------------------------------------------- fit-xi
+def _basis(cfg_basis, override):
+    return tuple(cfg_basis) if override is None else tuple([int(override)] * len(cfg_basis))
+
+
+def _store(data, units, prefix, surrogate: TFCSurrogate, unit_of_output: str = "mixed"):
+    for k, v in surrogate.to_arrays().items():
+        data[f"{prefix}/{k}"] = v
+        units[f"{prefix}/{k}"] = unit_of_output if k in ("xi", "fit_residual_max", "fit_residual_rms") else (
+            "input units" if k == "domains" else "1"
+        )
+
+
+FULL_OUT = ("lift", "drag", "moment")
+TEMP_OUT = ("t_ratio_upper", "t_ratio_lower", "t_ratio")
+TRIM_OUT = ("lift", "drag", "elevon_trim", "t_ratio_upper", "t_ratio_lower", "t_ratio")
+
+
+def fit_xi(cfg, inputs, options, progress, artifacts=None):
+    mesh = inputs["build-mesh"]
+    override = options.get("basis")
+    t = cfg.tfc
+    data, units, meta = {}, {}, {}
+    progress("full-state TFC", 0.0)
+    axes, vals = meshes.unflatten(mesh, "full")
+    basis = _basis(t.basis, override)
+    _check_basis(basis, axes, "full-state")
+    full = TFCSurrogate.fit_tensor(axes, np.stack([vals[k] for k in FULL_OUT]), basis,
+                                   [(a[0], a[-1]) for a in axes], output_names=FULL_OUT,
+                                   input_names=meshes.FULL_AXES)
+    _store(data, units, "full", full, "lbf/ft, lbf/ft, ft*lbf/ft (sea level)")
+    temp_axes = axes[:2]
+    tb = _basis(t.basis_temperature, override)
+    _check_basis(tb, temp_axes, "temperature")
+    temp = TFCSurrogate.fit_tensor(temp_axes, np.stack([vals[k] for k in TEMP_OUT]), tb,
+                                   [(a[0], a[-1]) for a in temp_axes], output_names=TEMP_OUT,
+                                   input_names=meshes.TRIM_AXES)
+    _store(data, units, "temperature", temp, "1 (T/T_inf)")
+    progress("zero-moment TFC", 0.2)
+    axes, vals = meshes.unflatten(mesh, "trim")
+    zb = _basis(t.basis_zero_moment, override)
+    _check_basis(zb, axes, "zero-moment")
+    trim = TFCSurrogate.fit_tensor(axes, np.stack([vals[k] for k in TRIM_OUT]), zb,
+                                   [(a[0], a[-1]) for a in axes], output_names=TRIM_OUT,
+                                   input_names=meshes.TRIM_AXES)
+    _store(data, units, "trim", trim, "lbf/ft, lbf/ft, rad, 1, 1, 1 (sea level)")
+    progress("four-input TFC", 0.4)
+    axes4, vals4 = meshes.unflatten(mesh, "four")
+    fb = _basis(t.basis_four_input, override)
+    _check_basis(fb, axes4, "four-input")
+    t0 = time.perf_counter()
+    four = TFCSurrogate.fit_tensor(axes4, np.stack([vals4[k] for k in FULL_OUT]), fb,
+                                   [(a[0], a[-1]) for a in axes4], output_names=FULL_OUT,
+                                   input_names=meshes.FOUR_AXES)
+    meta["four_input_fit_s"] = time.perf_counter() - t0
+    _store(data, units, "four", four, "lbf/ft, lbf/ft, ft*lbf/ft")
+    progress("basis sweep (Table 3.3)", 0.6)
+    axes, vals = meshes.unflatten(mesh, "full")
+    for i, n in enumerate(t.basis_sweep):
+        if n > min(len(a) for a in axes):
+            raise InputError(f"tfc.basis_sweep entry {n} exceeds the full-state mesh size {len(axes[0])}")
+        s = TFCSurrogate.fit_tensor(axes, np.stack([vals[k] for k in FULL_OUT]), n,
+                                    [(a[0], a[-1]) for a in axes], output_names=FULL_OUT,
+                                    input_names=meshes.FULL_AXES)
+        _store(data, units, f"sweep/{n}", s, "lbf/ft, lbf/ft, ft*lbf/ft (sea level)")
+        progress(None, 0.6 + 0.4 * (i + 1) / len(t.basis_sweep))
+    for name, s in (("full", full), ("temperature", temp), ("trim", trim), ("four", four)):
+        meta[name] = {"basis": list(s.basis), "manifolds": s.n_manifolds, "bytes": s.nbytes,
+                      "residual_max": dict(zip(s.output_names, map(float, s.fit_residual_max))),
+                      "residual_rms": dict(zip(s.output_names, map(float, s.fit_residual_rms)))}
+    return StageOutput(data, units, meta)
+
+
+def _check_basis(basis, axes, what):
+    for n, a in zip(basis, axes):
+        if n > len(a):
+            raise InputError(f"{what} basis {n} exceeds the {len(a)} mesh points of its input; "
+                             "lower --basis or raise the mesh size")
+
+
+register(Stage("fit-xi", "xi.h5", ("tfc",), ("build-mesh",), fit_xi,
+               "TFC weights xi for every mesh output"))
+
+
+# --------------------------------------------------------------- build-lookup
+def build_lookup(cfg, inputs, options, progress, artifacts=None):
+    n = cfg.lookup.nodes
+    vehicle = vehicle_from_config(cfg)
+    data, units = {}, {}
+    progress("Mach lookup", 0.0)
+    ax = meshes.even_axes(cfg, "full", n)
+    v = meshes.full_state_values(cfg, vehicle, ax)
+    mach_vals = np.stack([v["lift"], v["drag"], v["moment"],
+                          np.broadcast_to(v["t_ratio"][:, :, None], v["lift"].shape)])
+    tables = {"mach": LookupTable(domains=np.array([(a[0], a[-1]) for a in ax]), values=mach_vals,
+                                  input_names=meshes.FULL_AXES, output_names=("lift", "drag", "moment", "t_ratio"))}
+    progress("zero-moment lookup", 0.1)
+    ax = meshes.even_axes(cfg, "trim", n)
+    v = meshes.zero_moment_values(cfg, vehicle, ax)
+    tables["trim"] = LookupTable(domains=np.array([(a[0], a[-1]) for a in ax]),
+                                 values=np.stack([v["lift"], v["drag"], v["elevon_trim"], v["t_ratio"]]),
+                                 input_names=meshes.TRIM_AXES,
+                                 output_names=("lift", "drag", "elevon_trim", "t_ratio"))
+    ax = meshes.even_axes(cfg, "four", n)
+    v = meshes.four_input_values(cfg, vehicle, ax, lambda d, f: progress("four-input lookup", 0.2 + 0.8 * f))
+    tables["four"] = LookupTable(domains=np.array([(a[0], a[-1]) for a in ax]),
+                                 values=np.stack([v["lift"], v["drag"], v["moment"], v["t_max"]]),
+                                 input_names=meshes.FOUR_AXES, output_names=("lift", "drag", "moment", "t_max"))
+    for name, tab in tables.items():
+        for k, arr in tab.to_arrays().items():
+            data[f"{name}/{k}"] = arr
+            units[f"{name}/{k}"] = "lbf/ft, lbf/ft, ft*lbf/ft, R or 1" if k == "values" else "1"
+    return StageOutput(data, units, {"nodes": n})
+
+
+register(Stage("build-lookup", "lookup.h5", MESH_SECTIONS[:-1] + ("lookup",), (), build_lookup,
+               "evenly spaced multilinear lookup tables"))
+
+
+# -------------------------------------------------------------------- compare
+def compare(cfg, inputs, options, progress, artifacts=None):
+    from hvtfc.surrogates.compare import run_comparison
+
+    from pathlib import Path
+
+    return run_comparison(cfg, inputs, progress, Path(artifacts or "artifacts") / "figures")
+
+
+register(Stage("compare", "compare.h5", MESH_SECTIONS + ("tfc", "lookup", "test_set", "compare"),
+               ("fit-xi", "build-lookup"), compare, "Tables 3.3 and 3.4: accuracy and speed of every method"))

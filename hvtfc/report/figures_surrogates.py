@@ -1,0 +1,121 @@
+"""Figures of the surrogate comparison: 3.1–3.7 and our extras (PNG)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from hvtfc.report.figures import plt, save, trim_map_figure
+
+LABELS = {"lift": "lift [lbf/ft]", "drag": "drag [lbf/ft]", "moment": "moment [ft·lbf/ft]"}
+NAMES = {"lookup4": "4-input lookup", "lookup-mach": "Mach lookup", "tfc": "TFC (Mach)", "tfc4": "4-input TFC"}
+
+
+def error_histograms(ref, errors, method: str, title: str, path) -> Path:
+    """Histogram of the panel method's outputs with a bar as wide as the method's max error."""
+    fig, axes = plt.subplots(1, 3, figsize=(13, 3.8))
+    for ax, o in zip(axes, ("lift", "drag", "moment")):
+        vals = ref[o]
+        counts, edges, _ = ax.hist(vals, bins=50, color="tab:blue", alpha=0.7, label="panel method (test set)")
+        emax = float(errors[(method, o)].max())
+        centre = float(np.median(vals))
+        ax.bar(centre, counts.max() * 1.05, width=2 * emax, color="tab:red", alpha=0.5,
+               label=f"± max |error| = {emax:.3g}")
+        ax.set_xlabel(LABELS[o])
+        ax.set_ylabel("conditions")
+        ax.legend(fontsize=7)
+    fig.suptitle(title)
+    return save(fig, path)
+
+
+def mae_bars(table_3_4, path, with_thesis: bool) -> Path:
+    """Mean absolute errors of lift, drag and moment per method (log scale)."""
+    methods = [r for r in table_3_4 if r["method"] != "panel"]
+    fig, axes = plt.subplots(1, 3, figsize=(13, 3.8))
+    x = np.arange(len(methods))
+    for ax, o in zip(axes, ("lift", "drag", "moment")):
+        ours = [r[f"{o}_mae"] for r in methods]
+        w = 0.4 if with_thesis else 0.7
+        ax.bar(x - (w / 2 if with_thesis else 0), ours, width=w, label="hvtfc", color="tab:blue")
+        if with_thesis:
+            th = [r[f"thesis_{o}_mae"] or np.nan for r in methods]
+            ax.bar(x + w / 2, th, width=w, label="thesis", color="tab:orange")
+        ax.set_xticks(x, [NAMES[r["method"]] for r in methods], rotation=20, fontsize=8)
+        ax.set_yscale("log")
+        ax.set_ylabel("mean |error| " + LABELS[o].split(" ", 1)[1])
+        ax.set_title(o)
+        ax.legend(fontsize=7)
+    fig.suptitle("Mean absolute error against the panel method" + (" (beside the thesis's Table 3.4)" if with_thesis else ""))
+    return save(fig, path)
+
+
+def trimmed_surfaces(cfg, tfc, path_forces, path_temp) -> list[Path]:
+    """Figures 3.6 and 3.7: trimmed lift and drag, T_max/T∞ and δe_trim over (M, α)."""
+    m = np.linspace(*cfg.domains.mach, 81)
+    a = np.linspace(*cfg.domains.trim_alpha, 81)
+    mm, aa = np.meshgrid(m, a, indexing="ij")
+    r = tfc.trimmed_tfc.evaluate(mm, aa)
+    names = tfc.trimmed_tfc.output_names
+    out = []
+    for path, keys, title in (
+        (path_forces, ("lift", "drag"), "Figure 3.6: trimmed lift and drag at sea level (TFC)"),
+        (path_temp, ("t_ratio", "elevon_trim"), "Figure 3.7: T_max/T∞ and δe_trim of the trimmed vehicle (TFC)"),
+    ):
+        fig, axes = plt.subplots(1, 2, figsize=(12, 4.2))
+        for ax, k in zip(axes, keys):
+            cs = ax.contourf(mm, aa, r[names.index(k)], levels=21, cmap="viridis")
+            unit = {"lift": "lbf/ft", "drag": "lbf/ft", "t_ratio": "-", "elevon_trim": "rad"}[k]
+            fig.colorbar(cs, ax=ax, label=f"{k} [{unit}]")
+            ax.set_xlabel("Mach number [-]")
+            ax.set_ylabel("α [rad]")
+            ax.set_title(k)
+        fig.suptitle(title)
+        out.append(save(fig, path))
+    return out
+
+
+def sweep_figure(table_3_3, path) -> Path:
+    """Table 3.3 as a plot: mean lift error against N_L, ours beside the thesis."""
+    n = [r["basis"] for r in table_3_3]
+    fig, ax = plt.subplots(figsize=(6.5, 4))
+    ax.semilogy(n, [r["lift_mae"] for r in table_3_3], "o-", label="hvtfc")
+    ax.semilogy(n, [r["thesis_lift_mae"] or np.nan for r in table_3_3], "s--", label="thesis")
+    ax.set_xlabel("Legendre polynomials per input N_L")
+    ax.set_ylabel("mean |lift error| [lbf/ft]")
+    ax.set_title("Table 3.3: TFC accuracy against basis size")
+    ax.legend()
+    return save(fig, path)
+
+
+def kink_figure(temperature, path) -> Path:
+    """T_max through the forward-panel kink: direct, separate fits, one smooth fit."""
+    a = np.array(temperature["kink_alpha"])
+    fig, ax = plt.subplots(figsize=(6.5, 4))
+    ax.plot(a, temperature["kink_direct"], "k-", lw=2, label="panel method")
+    ax.plot(a, temperature["kink_separate"], "b--", label="TFC, separate panel fits (max)")
+    ax.plot(a, temperature["kink_smooth"], "r:", label="TFC, one smooth fit")
+    ax.set_xlabel("α [rad]")
+    ax.set_ylabel("T_max [R]")
+    ax.set_title("T_max near the kink (60,000 ft, 5,000 ft/s)")
+    ax.legend(fontsize=8)
+    return save(fig, path)
+
+
+def comparison_figures(cfg, models, ref, errors, table_3_3, table_3_4, folder) -> list[Path]:
+    folder = Path(folder)
+    paths = [
+        error_histograms(ref, errors, "lookup4", "Figure 3.1: test-set outputs with 4-input lookup error bounds",
+                         folder / "fig_3_1_lookup4_histograms.png"),
+        error_histograms(ref, errors, "lookup-mach", "Figure 3.2: test-set outputs with Mach lookup error bounds",
+                         folder / "fig_3_2_lookup_mach_histograms.png"),
+        mae_bars(table_3_4, folder / "fig_3_3_mean_errors.png", with_thesis=False),
+        mae_bars(table_3_4, folder / "fig_3_4_mean_errors_vs_thesis.png", with_thesis=True),
+        trim_map_figure(cfg, models["panel"].vehicle, folder / "fig_3_5_trim_map.png", 81),
+        *trimmed_surfaces(cfg, models["tfc"], folder / "fig_3_6_trimmed_forces.png",
+                          folder / "fig_3_7_temperature_elevon.png"),
+        sweep_figure(table_3_3, folder / "fig_tfc_basis_sweep.png"),
+        error_histograms(ref, errors, "tfc4", "Extra: test-set outputs with 4-input TFC error bounds",
+                         folder / "fig_extra_tfc4_histograms.png"),
+    ]
+    return paths

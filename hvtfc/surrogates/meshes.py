@@ -1,0 +1,134 @@
+"""Panel-method values on the surrogates' meshes (MODEL.md §8).
+
+Three Chebyshev–Gauss–Lobatto meshes feed the TFC fits and three evenly
+spaced grids feed the lookup tables; both are built here by one vectorised
+panel evaluation per mesh (the four-input one in slabs of constant altitude,
+so progress can be shown and memory stays bounded).
+
+- full state: (M, α, δe) at sea level → lift, drag, moment; on its (M, α)
+  plane also the two forward panels' temperature ratios T_u/T∞, T_l/T∞;
+- zero moment: (M, α) on the trim domain at sea level → trimmed lift and
+  drag, δe_trim and the temperature ratios;
+- four input: (z, v, α, δe) at the real altitude → lift, drag, moment, T_max.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from hvtfc.physics import atmosphere_from_config, vehicle_from_config
+from hvtfc.physics.panel import forward_temperatures, panel_method
+from hvtfc.physics.trim import trim
+from hvtfc.surrogates.legendre import cgl_nodes
+
+FULL_AXES = ("mach", "alpha", "elevon")
+TRIM_AXES = ("mach", "alpha")
+FOUR_AXES = ("altitude", "velocity", "alpha", "elevon")
+AXIS_UNITS = {"mach": "1", "alpha": "rad", "elevon": "rad", "altitude": "ft", "velocity": "ft/s"}
+OUTPUT_UNITS = {
+    "lift": "lbf/ft", "drag": "lbf/ft", "moment": "ft*lbf/ft", "elevon_trim": "rad",
+    "t_ratio_upper": "1", "t_ratio_lower": "1", "t_ratio": "1", "t_max": "R",
+}
+
+
+def domains(cfg, kind: str) -> list[tuple[float, float]]:
+    """The (low, high) interval of every input of a mesh kind."""
+    d = cfg.domains
+    return {
+        "full": [d.mach, d.alpha, d.elevon],
+        "trim": [d.mach, d.trim_alpha],
+        "four": [d.altitude, d.velocity, d.alpha, d.elevon],
+    }[kind]
+
+
+def full_state_values(cfg, vehicle, axes):
+    """Sea-level lift, drag, moment on the (M, α, δe) grid and temperature ratios on (M, α)."""
+    c = cfg.constants
+    m, a, e = np.meshgrid(*axes, indexing="ij")
+    r = panel_method(vehicle, m, a, e, c.p_sl, c.t_sl, c.gamma)
+    mm, aa = np.meshgrid(axes[0], axes[1], indexing="ij")
+    tu, tl = forward_temperatures(vehicle, mm, aa, c.gamma)
+    return {
+        "lift": r.lift, "drag": r.drag, "moment": r.moment,
+        "t_ratio_upper": tu, "t_ratio_lower": tl, "t_ratio": np.maximum(tu, tl),
+    }
+
+
+def zero_moment_values(cfg, vehicle, axes):
+    """Trimmed sea-level lift, drag, δe_trim and temperature ratios on the (M, α) grid."""
+    c = cfg.constants
+    m, a = np.meshgrid(*axes, indexing="ij")
+    t = trim(vehicle, m, a, c.p_sl, c.t_sl, c.gamma, strict=True)
+    return {
+        "lift": t.lift, "drag": t.drag, "elevon_trim": t.elevon,
+        "t_ratio_upper": t.t_ratio_upper, "t_ratio_lower": t.t_ratio_lower,
+        "t_ratio": np.maximum(t.t_ratio_upper, t.t_ratio_lower),
+    }
+
+
+def four_input_values(cfg, vehicle, axes, progress=None):
+    """Lift, drag, moment and T_max at the real altitude on the (z, v, α, δe) grid."""
+    c = cfg.constants
+    atm = atmosphere_from_config(cfg)
+    z_axis, v_axis, a_axis, e_axis = axes
+    shape = tuple(len(x) for x in axes)
+    out = {k: np.empty(shape) for k in ("lift", "drag", "moment", "t_max")}
+    v, a, e = np.meshgrid(v_axis, a_axis, e_axis, indexing="ij")
+    for i, z in enumerate(z_axis):
+        delta, phi = atm.ratios(z)
+        mach = v / (atm.a_sl * np.sqrt(phi))
+        r = panel_method(vehicle, mach, a, e, delta * c.p_sl, phi * c.t_sl, c.gamma)
+        for k in out:
+            out[k][i] = getattr(r, k)
+        if progress:
+            progress(None, (i + 1) / len(z_axis))
+    return out
+
+
+def cgl_axes(cfg, kind: str, n: int) -> list[np.ndarray]:
+    return [cgl_nodes(n, lo, hi) for lo, hi in domains(cfg, kind)]
+
+
+def even_axes(cfg, kind: str, n: int) -> list[np.ndarray]:
+    return [np.linspace(lo, hi, n) for lo, hi in domains(cfg, kind)]
+
+
+def build_all(cfg, axes_fn, sizes: dict[str, int], progress=None) -> dict[str, dict]:
+    """Values of the three meshes; ``axes_fn`` is :func:`cgl_axes` or :func:`even_axes`."""
+    vehicle = vehicle_from_config(cfg)
+    out = {}
+    report = progress or (lambda *a, **k: None)
+    report("full-state mesh", 0.0)
+    ax = axes_fn(cfg, "full", sizes["full"])
+    out["full"] = {"axes": dict(zip(FULL_AXES, ax)), "values": full_state_values(cfg, vehicle, ax)}
+    report("zero-moment mesh", 0.05)
+    ax = axes_fn(cfg, "trim", sizes["trim"])
+    out["trim"] = {"axes": dict(zip(TRIM_AXES, ax)), "values": zero_moment_values(cfg, vehicle, ax)}
+    ax = axes_fn(cfg, "four", sizes["four"])
+
+    def sub(desc, frac):
+        report("four-input mesh", 0.1 + 0.9 * frac)
+
+    out["four"] = {"axes": dict(zip(FOUR_AXES, ax)), "values": four_input_values(cfg, vehicle, ax, sub)}
+    return out
+
+
+def flatten(meshes: dict[str, dict]) -> tuple[dict, dict]:
+    """Datasets and units for the artifact store (``full/axes/mach``, ``full/lift``, …)."""
+    data, units = {}, {}
+    for kind, m in meshes.items():
+        for name, arr in m["axes"].items():
+            data[f"{kind}/axes/{name}"] = arr
+            units[f"{kind}/axes/{name}"] = AXIS_UNITS[name]
+        for name, arr in m["values"].items():
+            data[f"{kind}/{name}"] = arr
+            units[f"{kind}/{name}"] = OUTPUT_UNITS[name]
+    return data, units
+
+
+def unflatten(artifact, kind: str) -> tuple[list[np.ndarray], dict[str, np.ndarray]]:
+    """Axes (in order) and values of one mesh kind from an artifact."""
+    names = {"full": FULL_AXES, "trim": TRIM_AXES, "four": FOUR_AXES}[kind]
+    axes = [artifact[f"{kind}/axes/{n}"] for n in names]
+    values = {k: v for k, v in artifact.group(kind).items() if not k.startswith("axes/")}
+    return axes, values
