@@ -52,9 +52,13 @@ DOMAIN_SLACK = 1e-12
 
 _FORMAT_VERSION = 1
 
-#: Workspace per evaluation call, by derivative order: blocks of points are sized
-#: to fit it (measured on the 2-core target machine, see _evaluate_flat).
-_CHUNK_BYTES = (512 << 10, 1 << 20, 2 << 20)
+#: Evaluation goes through one workspace per call of at most this many bytes
+#: (blocks of points sized to fit); see TFCSurrogate._evaluate_flat.
+_CHUNK_BYTES = 16 << 20
+#: Below this a workspace comes from the C heap and is reused from call to call ...
+_SMALL_BYTES = 128 << 10
+#: ... above it, it is fresh memory, cheapest in huge pages: numpy requests them from 4 MiB.
+_HUGE_BYTES = 4 << 20
 
 
 def prepare_inputs(
@@ -321,12 +325,7 @@ class TFCSurrogate:
             raise InputError(f"derivatives must be 0, 1 or 2, got {derivatives!r}")
         policy = self.outside if outside is None else outside
         flat, shape, mask = prepare_inputs(inputs, self.domains, self.input_names, policy)
-        z = np.empty((self.n_inputs, flat[0].size))
-        for j, (x, a, c) in enumerate(zip(flat, self.domains[:, 0], self.scale, strict=True)):
-            np.subtract(x, a, out=z[j])  # z = (x − a) c − 1, eq. 3.7
-            z[j] *= c
-            z[j] -= 1.0
-        out = self._evaluate_flat(z, derivatives)
+        out = self._evaluate_flat(flat, derivatives)
         if mask is not None:
             for arr in out:
                 arr[..., mask] = np.nan
@@ -337,8 +336,8 @@ class TFCSurrogate:
         """Same as :meth:`evaluate`."""
         return self.evaluate(*inputs, derivatives=derivatives, outside=outside)
 
-    def _evaluate_flat(self, z: np.ndarray, order: int) -> tuple[np.ndarray, ...]:
-        """Values (and derivatives up to ``order``) at reference points z (d, P) in [−1, 1].
+    def _evaluate_flat(self, x: list[np.ndarray], order: int) -> tuple[np.ndarray, ...]:
+        """Values (and derivatives up to ``order``) at d flat arrays of physical inputs.
 
         Returns ``(values,)``, ``(values, gradient)`` or ``(values, gradient, Hessian)``
         with the points on the last axis.
@@ -357,12 +356,11 @@ class TFCSurrogate:
         no derivative recurrence: that is the fast path.
         """
         basis, d, n_out = self.basis, self.n_inputs, self.n_outputs
-        n_pts, n_max = z.shape[1], max(basis)
+        n_pts, n_max = x[0].size, max(basis)
         s = _best_split(basis, n_out)
         n_suffix = math.prod(basis[s:])
         n_rows = n_out * math.prod(basis[:s])  # rows of ξ as a matrix, n_out · N_1⋯N_s
         xi_mat = self.xi.reshape(n_rows, n_suffix)
-        scale = self.scale
 
         values = np.empty((n_out, n_pts))
         outs: tuple[np.ndarray, ...] = (values,)
@@ -384,6 +382,7 @@ class TFCSurrogate:
         # elements of each. Buffers that a split does not need have size 0.
         n_part = n_rows // basis[s - 1] if s else 0  # rows left after summing one prefix axis
         sizes = [
+            d,  # reference coordinates z
             (order + 1) * n_max * d,  # Legendre rows of all inputs
             n_suffix,  # Khatri–Rao product
             n_suffix if d - s >= 3 else 0,  # its intermediate
@@ -391,17 +390,28 @@ class TFCSurrogate:
             n_part if s >= 2 else 0,  # partial sums, ping-pong
             n_part if s >= 3 else 0,
         ]
-        chunk = max(1, min(n_pts, max(64, _CHUNK_BYTES[order] // (8 * sum(sizes)))))
-        work = np.empty(sum(sizes) * chunk)
-        rows_buf, kr_buf, kr_tmp, g_buf, *part_bufs = np.split(
-            work, np.cumsum(sizes)[:-1] * chunk
+        chunk = max(1, min(n_pts, _CHUNK_BYTES // (8 * sum(sizes))))
+        n_work = sum(sizes) * chunk
+        if 8 * n_work > _SMALL_BYTES:
+            # numpy asks the kernel for transparent huge pages on arrays of at least
+            # 4 MiB: a few page faults instead of one per 4 KiB. Untouched pages cost nothing.
+            n_work = max(n_work, _HUGE_BYTES // 8)
+        work = np.empty(n_work)
+        z_buf, rows_buf, kr_buf, kr_tmp, g_buf, *part_bufs = np.split(
+            work[: sum(sizes) * chunk], np.cumsum(sizes)[:-1] * chunk
         )
+        lower, scale = self.domains[:, 0], self.scale
 
         for start in range(0, n_pts, chunk):
             stop = min(start + chunk, n_pts)
             c = stop - start
+            z = z_buf[: d * c].reshape(d, c)
+            for j in range(d):
+                np.subtract(x[j][start:stop], lower[j], out=z[j])  # z = (x − a) c − 1, eq. 3.7
+            z *= scale[:, None]
+            z -= 1.0
             rows = legendre_rows(
-                z[:, start:stop], n_max, order,
+                z, n_max, order,
                 out=rows_buf[: (order + 1) * n_max * d * c].reshape(order + 1, n_max, d, c),
             )
             for m in range(1, order + 1):

@@ -93,7 +93,7 @@ def test_polynomial_in_basis_is_reproduced():
     np.testing.assert_allclose(fit.evaluate(*x), ref, rtol=0, atol=1e-12)
 
 
-@pytest.mark.parametrize("n_points", [1, 7, 5000])  # 5000 spans several blocks
+@pytest.mark.parametrize("n_points", [1, 7, 5000])
 def test_evaluate_equals_legval3d(n_points):
     rng = np.random.default_rng(5)
     xi = rng.standard_normal((3, 6, 5, 4))
@@ -106,6 +106,21 @@ def test_evaluate_equals_legval3d(n_points):
         np.testing.assert_allclose(
             model.evaluate(*x, derivatives=order)[0], ref, rtol=0, atol=1e-13 * np.abs(ref).max()
         )
+
+
+@pytest.mark.parametrize("basis", [(5,), (4, 3), (6, 5, 4), (3, 4, 2, 3)])
+def test_blocked_evaluation_equals_single_block(monkeypatch, basis):
+    """Blocks of points (a small workspace) give the same numbers as one block."""
+    d = len(basis)
+    domains = np.array([[-1.0, 2.0], [0.0, 5.0], [3.0, 7.0], [-0.2, 0.2]])[:d]
+    model = TFCSurrogate(domains, basis, np.random.default_rng(d).standard_normal((2,) + basis))
+    x = _random_points(domains, 1001, seed=d)
+    whole = model.evaluate(*x, derivatives=2)
+    monkeypatch.setattr("hvtfc.surrogates.tfc._CHUNK_BYTES", 8000)  # ~10 points per block
+    blocks = model.evaluate(*x, derivatives=2)
+    for a, b in zip(whole, blocks, strict=True):
+        np.testing.assert_allclose(b, a, rtol=1e-14, atol=1e-14 * np.abs(a).max())
+    np.testing.assert_allclose(model.evaluate(*x), whole[0], rtol=1e-14, atol=1e-14)
 
 
 def test_evaluate_equals_legval2d():
@@ -155,7 +170,7 @@ def poly_model():
 
 
 def test_derivatives_match_closed_form(poly_model):
-    x = _random_points(DOMAINS_3, 4000, seed=10)  # several blocks
+    x = _random_points(DOMAINS_3, 4000, seed=10)
     values, grad, hess = poly_model.evaluate(*x, derivatives=2)
     tol = {"rtol": 1e-10, "atol": 1e-10}
     np.testing.assert_allclose(values, _poly(*x), **tol)
