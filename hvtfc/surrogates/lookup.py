@@ -201,7 +201,8 @@ class LookupTable:
         # (n_out, 2^d, P) reshapes to (n_out, 2, …, 2, P) with axis j at position j + 1
         bits = (np.arange(2**d)[:, None] >> np.arange(d - 1, -1, -1)) & 1
         offsets = bits @ strides
-        g = self.values.reshape(self.n_outputs, -1)[:, base + offsets[:, None]]
+        # np.take is several times faster than the equivalent fancy index here
+        g = np.take(self.values.reshape(self.n_outputs, -1), base + offsets[:, None], axis=1)
         g = g.reshape((self.n_outputs,) + (2,) * d + (n_pts,))
         for w in weights:
             # (1 − w) f0 + w f1 is exact at w = 0 and w = 1, so nodes come back unchanged
