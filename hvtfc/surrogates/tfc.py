@@ -348,12 +348,13 @@ class TFCSurrogate:
         blocks too small pay numpy's per-call overhead instead, so the block
         size balances the two (``_CHUNK_BYTES``).
 
-        Per block: the Legendre rows of all d inputs in one recurrence; then per
+        Per block: the Legendre rows of all d inputs in one recurrence; per
         combination t of derivative orders on the suffix axes basis[s:] a
-        Khatri–Rao product K_t of their rows, one BLAS product G = ξ · K_t, and
-        the prefix axes summed out one at a time (``einsum("rip,ip->rp")``)
-        straight into the output. For values only there is one combination and
-        no derivative recurrence: that is the fast path.
+        Khatri–Rao product K_t of their rows; one BLAS product
+        G = ξ · [K_1 … K_T] for all of them; then the prefix axes summed out one
+        at a time (``einsum("rip,ip->rp")``) straight into the output. For values
+        only there is one combination and no derivative recurrence: that is the
+        fast path.
         """
         basis, d, n_out = self.basis, self.n_inputs, self.n_outputs
         n_pts, n_max = x[0].size, max(basis)
@@ -377,16 +378,19 @@ class TFCSurrogate:
                 for k in range(j, d):
                     targets[_unit(d, j, k)] = hess[:, j, k]
         plan = [(t, _orders(s, order - sum(t))) for t in _orders(d - s, order)]
+        n_terms, n_last = len(plan), basis[-1]
 
         # One workspace carved into flat buffers; a block of c points uses the first
         # elements of each. Buffers that a split does not need have size 0.
         n_part = n_rows // basis[s - 1] if s else 0  # rows left after summing one prefix axis
+        n_head = n_suffix // n_last if d - s >= 3 else 0  # Khatri–Rao of all but the last axis
         sizes = [
             d,  # reference coordinates z
             (order + 1) * n_max * d,  # Legendre rows of all inputs
-            n_suffix,  # Khatri–Rao product
-            n_suffix if d - s >= 3 else 0,  # its intermediate
-            n_rows,  # G = ξ · K
+            n_terms * n_suffix,  # Khatri–Rao products, one per combination of orders
+            n_head,  # their partial products, ping-pong
+            n_head,
+            n_terms * n_rows,  # G = ξ · [K_1 … K_T]
             n_part if s >= 2 else 0,  # partial sums, ping-pong
             n_part if s >= 3 else 0,
         ]
@@ -397,9 +401,10 @@ class TFCSurrogate:
             # 4 MiB: a few page faults instead of one per 4 KiB. Untouched pages cost nothing.
             n_work = max(n_work, _HUGE_BYTES // 8)
         work = np.empty(n_work)
-        z_buf, rows_buf, kr_buf, kr_tmp, g_buf, *part_bufs = np.split(
+        z_buf, rows_buf, kr_buf, *bufs = np.split(
             work[: sum(sizes) * chunk], np.cumsum(sizes)[:-1] * chunk
         )
+        head_bufs, g_buf, part_bufs = bufs[:2], bufs[2], bufs[3:]
         lower, scale = self.domains[:, 0], self.scale
 
         for start in range(0, n_pts, chunk):
@@ -416,18 +421,27 @@ class TFCSurrogate:
             )
             for m in range(1, order + 1):
                 rows[m] *= (scale**m)[:, None]  # chain rule, eq. 3.10
-            for t, prefixes in plan:
-                kr = _khatri_rao(
-                    [rows[m, : basis[s + i], s + i] for i, m in enumerate(t)],
-                    kr_buf[: n_suffix * c], kr_tmp,
-                )
-                g = np.matmul(xi_mat, kr, out=g_buf[: n_rows * c].reshape(n_rows, c))
+            # All Khatri–Rao products side by side, so that one BLAS call serves them all.
+            kr = kr_buf[: n_terms * n_suffix * c].reshape(n_suffix // n_last, n_last, n_terms, c)
+            for ti, (t, _) in enumerate(plan):
+                mats = [rows[m, : basis[s + i], s + i] for i, m in enumerate(t)]
+                last = mats.pop()
+                if not mats:
+                    kr[0, :, ti] = last
+                    continue
+                head = _khatri_rao(mats, head_bufs, c)
+                np.multiply(head[:, None, :], last[None, :, :], out=kr[:, :, ti])
+            g = np.matmul(
+                xi_mat, kr.reshape(n_suffix, n_terms * c),
+                out=g_buf[: n_rows * n_terms * c].reshape(n_rows, n_terms * c),
+            ).reshape(n_rows, n_terms, c)
+            for ti, (t, prefixes) in enumerate(plan):
                 for prefix in prefixes:
                     dest = targets[prefix + t][..., start:stop]
+                    acc = g[:, ti]
                     if s == 0:
-                        dest[...] = g
+                        dest[...] = acc
                         continue
-                    acc = g
                     for j in range(s - 1, -1, -1):
                         n_left = acc.shape[0] // basis[j]
                         # alternate between the partial buffers; the last sum lands in dest
@@ -499,19 +513,16 @@ def _apply_per_axis(y: np.ndarray, mats: Sequence[np.ndarray]) -> np.ndarray:
     return y
 
 
-def _khatri_rao(mats: list[np.ndarray], out: np.ndarray, tmp: np.ndarray) -> np.ndarray:
+def _khatri_rao(mats: list[np.ndarray], bufs: Sequence[np.ndarray], c: int) -> np.ndarray:
     """Row-wise Kronecker product of (N_i, c) matrices, as (∏N_i, c), later factors fastest.
 
-    ``out`` and ``tmp`` are flat buffers of at least ∏N_i · c elements; a single
-    matrix is returned as it is.
+    ``bufs`` are two flat buffers of at least ∏N_i · c elements, used in turn;
+    a single matrix is returned as it is.
     """
     acc = mats[0]
-    c = acc.shape[1]
-    for i, m in enumerate(mats[1:], start=2):
+    for i, m in enumerate(mats[1:]):
         size = acc.shape[0] * m.shape[0]
-        # the last product lands in out; earlier ones alternate so src and dest differ
-        buf = out if (len(mats) - i) % 2 == 0 else tmp
-        dest = buf[: size * c].reshape(acc.shape[0], m.shape[0], c)
+        dest = bufs[i % 2][: size * c].reshape(acc.shape[0], m.shape[0], c)
         np.multiply(acc[:, None, :], m[None, :, :], out=dest)
         acc = dest.reshape(size, c)
     return acc
