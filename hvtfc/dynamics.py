@@ -1,0 +1,463 @@
+"""Equations of motion (MODEL.md §7), their Jacobians and an RK4 discretisation.
+
+Two models, both vectorised over a leading batch axis (``B`` trajectories or
+nodes at once), both calling only the :class:`hvtfc.aero.AeroModel` interface,
+so the panel method, the lookup tables and the TFC surrogates are
+interchangeable:
+
+- :class:`FullState` (eq. 2.1): state ``x = (x, z, θ, α, v, Q)`` — downrange
+  position [ft], altitude [ft], pitch angle [rad], angle of attack [rad],
+  airspeed [ft/s], pitch rate [rad/s]; control ``u = (δe,)`` — elevon
+  deflection [rad], trailing edge down positive. With γ = θ − α the flight
+  path angle [rad]::
+
+      ẋ = v cos γ,  ż = v sin γ,  θ̇ = Q,
+      α̇ = (g cos γ − L/m)/v + Q,  v̇ = −D/m − g sin γ,  Q̇ = M/I_yy.
+
+- :class:`ZeroMoment` (eq. 2.23): state ``x = (x, z, θ, α, v)`` in the same
+  units, control ``u = (Q,)`` — the pitch rate [rad/s] as a pseudo-control;
+  L and D are the trimmed values and δe_trim is recovered along the way
+  (:meth:`Dynamics.outputs`).
+
+Forces are per unit span (lbf/ft), the mass m [slug/ft] and inertia I_yy
+[slug·ft²/ft] come from the aero model's vehicle, g [ft/s²] from the config.
+
+Jacobians of the continuous dynamics are analytic given the aero model's
+``jac`` (its partials with respect to altitude, velocity, α and δe — finite
+differences for the panel method, analytic for the TFC models: this module
+does not care which). :meth:`Dynamics.rk4_step` takes one classical RK4 step
+with the control held over it and, on request, its exact Jacobians with
+respect to the state and the control by the chain rule through the four
+stages.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import ClassVar
+
+import numpy as np
+
+from hvtfc.aero import AeroModel, AeroResult
+from hvtfc.errors import DomainError, InputError
+
+FULL_STATE_NAMES = ("x", "z", "theta", "alpha", "v", "q")
+FULL_STATE_UNITS = ("ft", "ft", "rad", "rad", "ft/s", "rad/s")
+ZERO_MOMENT_STATE_NAMES = FULL_STATE_NAMES[:5]
+ZERO_MOMENT_STATE_UNITS = FULL_STATE_UNITS[:5]
+
+# state indices shared by both models
+IX, IZ, ITHETA, IALPHA, IV, IQ = range(6)
+
+
+@dataclass(frozen=True)
+class Limits:
+    """Where a dynamics model is defined; a trajectory leaving it stops.
+
+    Attributes:
+        alpha: angle-of-attack range [rad].
+        altitude: altitude range [ft] (the atmosphere's, or a surrogate's).
+        mach: Mach range [-], or None when the model has no Mach limit.
+        velocity: airspeed range [ft/s], or None.
+        elevon: elevon range [rad] (full-state control), or None.
+    """
+
+    alpha: tuple[float, float]
+    altitude: tuple[float, float]
+    mach: tuple[float, float] | None = None
+    velocity: tuple[float, float] | None = None
+    elevon: tuple[float, float] | None = None
+
+
+@dataclass(frozen=True)
+class Evaluation:
+    """The dynamics at a batch of (state, control) pairs.
+
+    Attributes:
+        xdot: state derivatives ``(B, n)``, units of the state per second.
+        aero: the aero model's result (values, Mach, jac when asked for).
+        fx: ``∂ẋ/∂x`` ``(B, n, n)`` (None unless derivatives were asked for).
+        fu: ``∂ẋ/∂u`` ``(B, n, m)`` (None unless derivatives were asked for).
+    """
+
+    xdot: np.ndarray
+    aero: AeroResult
+    fx: np.ndarray | None = None
+    fu: np.ndarray | None = None
+
+
+@dataclass(frozen=True)
+class Dynamics:
+    """Base of the two models: the aero model, gravity and the domain.
+
+    Attributes:
+        aero: the aerodynamics (any :class:`~hvtfc.aero.AeroModel`).
+        g: gravitational acceleration [ft/s²].
+        limits: the domain (:class:`Limits`); None skips the checks of
+            :meth:`violations` (the aero model still raises outside its own).
+    """
+
+    aero: AeroModel
+    g: float
+    limits: Limits | None = field(default=None)
+
+    name: ClassVar[str] = "abstract"
+    state_names: ClassVar[tuple[str, ...]] = ()
+    state_units: ClassVar[tuple[str, ...]] = ()
+    control_names: ClassVar[tuple[str, ...]] = ()
+    control_units: ClassVar[tuple[str, ...]] = ()
+
+    @property
+    def n(self) -> int:
+        """Number of states."""
+        return len(self.state_names)
+
+    @property
+    def m(self) -> int:
+        """Number of controls."""
+        return len(self.control_names)
+
+    @property
+    def mass(self) -> float:
+        """Vehicle mass per span [slug/ft]."""
+        return float(self.aero.vehicle.mass)
+
+    # -- shapes ---------------------------------------------------------------
+    def _as_batch(self, x, u):
+        """States as ``(B, n)``, controls as ``(B, m)``, and whether ``x`` was a single state."""
+        x = np.asarray(x, dtype=float)
+        single = x.ndim == 1
+        x2 = x.reshape(1, -1) if single else x
+        if x2.ndim != 2 or x2.shape[1] != self.n:
+            raise InputError(f"{self.name} state must have shape (B, {self.n}), got {x.shape}")
+        b = x2.shape[0]
+        u = np.asarray(u, dtype=float)
+        if u.ndim == 0 or (u.ndim == 1 and (single or self.m == 1)):
+            u2 = u.reshape(-1, self.m) if u.size % self.m == 0 else u
+        else:
+            u2 = u
+        if u2.ndim != 2 or u2.shape[1] != self.m or u2.shape[0] not in (1, b):
+            raise InputError(
+                f"{self.name} control must have shape ({b}, {self.m}), got {u.shape}"
+            )
+        return x2, np.broadcast_to(u2, (b, self.m)), single
+
+    # -- subclasses -----------------------------------------------------------
+    def _evaluate(self, x, u, derivatives: bool) -> Evaluation:
+        raise NotImplementedError
+
+    def _elevon(self, x, u, aero: AeroResult) -> np.ndarray:
+        raise NotImplementedError
+
+    # -- public ---------------------------------------------------------------
+    def evaluate(self, x, u, derivatives: bool = False) -> Evaluation:
+        """ẋ (and with ``derivatives`` its Jacobians) at states ``(B, n)``, controls ``(B, m)``.
+
+        Raises:
+            DomainError: from the aero model (altitude outside the atmosphere,
+                Mach outside a surrogate's range, untrimmable, ...).
+        """
+        x2, u2, _ = self._as_batch(x, u)
+        return self._evaluate(x2, u2, derivatives)
+
+    def rhs(self, x, u) -> np.ndarray:
+        """ẋ at states ``(B, n)`` (or ``(n,)``) and controls ``(B, m)``; same shape as ``x``."""
+        x2, u2, single = self._as_batch(x, u)
+        out = self._evaluate(x2, u2, False).xdot
+        return out[0] if single else out
+
+    def jacobians(self, x, u) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(ẋ ``(B, n)``, ∂ẋ/∂x ``(B, n, n)``, ∂ẋ/∂u ``(B, n, m)``); unbatched for ``(n,)``."""
+        x2, u2, single = self._as_batch(x, u)
+        ev = self._evaluate(x2, u2, True)
+        if single:
+            return ev.xdot[0], ev.fx[0], ev.fu[0]
+        return ev.xdot, ev.fx, ev.fu
+
+    def outputs(self, x, u) -> dict[str, np.ndarray]:
+        """Recorded quantities at states ``(B, n)``: ``elevon`` [rad], ``t_max`` [R], ``mach`` [-]."""
+        x2, u2, _ = self._as_batch(x, u)
+        ev = self._evaluate(x2, u2, False)
+        return self.outputs_from(x2, u2, ev.aero)
+
+    def outputs_from(self, x, u, aero: AeroResult) -> dict[str, np.ndarray]:
+        """The recorded quantities from an aero result already computed at ``x``."""
+        return {
+            "elevon": np.asarray(self._elevon(x, u, aero), dtype=float).reshape(-1),
+            "t_max": np.asarray(aero["t_max"], dtype=float).reshape(-1),
+            "mach": np.asarray(aero.mach, dtype=float).reshape(-1),
+        }
+
+    def violations(self, x, u) -> tuple[np.ndarray, list[str]]:
+        """Rows of ``(x, u)`` outside :attr:`limits`: (mask ``(B,)``, one reason per bad row)."""
+        x2, u2, _ = self._as_batch(x, u)
+        b = x2.shape[0]
+        bad = np.zeros(b, dtype=bool)
+        reasons = [""] * b
+        lim = self.limits
+        if lim is None:
+            return bad, []
+
+        def mark(values, rng, label, unit, mask=None):
+            lo, hi = rng
+            out = ~((values >= lo) & (values <= hi))
+            if mask is not None:
+                out &= mask
+            for i in np.flatnonzero(out & ~bad):
+                reasons[i] = f"{label} = {values[i]:.6g}{unit} outside [{lo:g}, {hi:g}]{unit}"
+            bad[:] |= out
+
+        mark(x2[:, IALPHA], lim.alpha, "alpha", " rad")
+        mark(x2[:, IZ], lim.altitude, "altitude", " ft")
+        if lim.velocity is not None:
+            mark(x2[:, IV], lim.velocity, "velocity", " ft/s")
+        if lim.elevon is not None and self.control_names == ("elevon",):
+            mark(u2[:, 0], lim.elevon, "elevon", " rad")
+        if lim.mach is not None:
+            ok = ~bad
+            mach = np.full(b, np.nan)
+            if ok.any():
+                atm = self.aero.atmosphere
+                _, phi = atm.ratios(x2[ok, IZ])
+                mach[ok] = x2[ok, IV] / (atm.a_sl * np.sqrt(phi))
+            mark(np.where(ok, mach, lim.mach[0]), lim.mach, "Mach", "", mask=ok)
+        if (x2[:, IV] <= 0).any():
+            mark(x2[:, IV], (np.finfo(float).tiny, np.inf), "velocity", " ft/s")
+        return bad, [reasons[i] for i in np.flatnonzero(bad)]
+
+    def check(self, x, u) -> None:
+        """Raise DomainError naming the first row of ``(x, u)`` outside :attr:`limits`."""
+        bad, reasons = self.violations(x, u)
+        if bad.any():
+            raise DomainError(f"{self.name} model: {reasons[0]}")
+
+    def rk4_step(self, x, u, dt: float, jacobian: bool = False):
+        """One classical RK4 step of ``dt`` [s] with the control held constant over it.
+
+        Args:
+            x: states ``(B, n)`` (or ``(n,)``).
+            u: controls ``(B, m)`` (or ``(m,)``, or a scalar when ``m == 1``).
+            dt: step [s].
+            jacobian: also return ``∂x⁺/∂x`` ``(B, n, n)`` and ``∂x⁺/∂u``
+                ``(B, n, m)``, exact given exact aero derivatives.
+
+        Returns:
+            ``x⁺`` shaped like ``x``; with ``jacobian`` the tuple ``(x⁺, Fx, Fu)``.
+        """
+        x2, u2, single = self._as_batch(x, u)
+        if not jacobian:
+            out = rk4_states(self, x2, u2, dt)
+            return out[0] if single else out
+        b, n = x2.shape[0], self.n
+        eye = np.broadcast_to(np.eye(n), (b, n, n))
+        half = 0.5 * dt
+        e1 = self._evaluate(x2, u2, True)
+        k1, k1x, k1u = e1.xdot, e1.fx, e1.fu
+        e2 = self._evaluate(x2 + half * k1, u2, True)
+        k2 = e2.xdot
+        k2x = e2.fx @ (eye + half * k1x)
+        k2u = e2.fx @ (half * k1u) + e2.fu
+        e3 = self._evaluate(x2 + half * k2, u2, True)
+        k3 = e3.xdot
+        k3x = e3.fx @ (eye + half * k2x)
+        k3u = e3.fx @ (half * k2u) + e3.fu
+        e4 = self._evaluate(x2 + dt * k3, u2, True)
+        k4 = e4.xdot
+        k4x = e4.fx @ (eye + dt * k3x)
+        k4u = e4.fx @ (dt * k3u) + e4.fu
+        sixth = dt / 6.0
+        xn = x2 + sixth * (k1 + 2 * k2 + 2 * k3 + k4)
+        fx = eye + sixth * (k1x + 2 * k2x + 2 * k3x + k4x)
+        fu = sixth * (k1u + 2 * k2u + 2 * k3u + k4u)
+        if single:
+            return xn[0], fx[0], fu[0]
+        return xn, fx, fu
+
+
+def rk4_states(dyn: Dynamics, x: np.ndarray, u: np.ndarray, dt: float) -> np.ndarray:
+    """RK4 step of batched states ``(B, n)`` with controls ``(B, m)`` held over ``dt`` [s]."""
+    half = 0.5 * dt
+    k1 = dyn._evaluate(x, u, False).xdot
+    k2 = dyn._evaluate(x + half * k1, u, False).xdot
+    k3 = dyn._evaluate(x + half * k2, u, False).xdot
+    k4 = dyn._evaluate(x + dt * k3, u, False).xdot
+    return x + (dt / 6.0) * (k1 + 2 * k2 + 2 * k3 + k4)
+
+
+def _flight_path(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """cos γ and sin γ of the flight-path angle γ = θ − α of states ``(B, n)``."""
+    gam = x[:, ITHETA] - x[:, IALPHA]
+    return np.cos(gam), np.sin(gam)
+
+
+@dataclass(frozen=True)
+class FullState(Dynamics):
+    """Full-state model (eq. 2.1): state (x [ft], z [ft], θ [rad], α [rad], v [ft/s], Q [rad/s]),
+    control δe [rad]."""
+
+    name = "full-state"
+    state_names = FULL_STATE_NAMES
+    state_units = FULL_STATE_UNITS
+    control_names = ("elevon",)
+    control_units = ("rad",)
+
+    @property
+    def iyy(self) -> float:
+        """Pitch inertia per span [slug·ft²/ft]."""
+        return float(self.aero.vehicle.iyy)
+
+    def _evaluate(self, x, u, derivatives):
+        m, iyy, g = self.mass, self.iyy, self.g
+        z, alpha, v, q = x[:, IZ], x[:, IALPHA], x[:, IV], x[:, IQ]
+        de = u[:, 0]
+        c, s = _flight_path(x)
+        a = self.aero.full(z, v, alpha, de, derivatives=derivatives)
+        lift, drag, mom = (np.asarray(a[k], dtype=float) for k in ("lift", "drag", "moment"))
+        xdot = np.empty_like(x)
+        xdot[:, IX] = v * c
+        xdot[:, IZ] = v * s
+        xdot[:, ITHETA] = q
+        xdot[:, IALPHA] = (g * c - lift / m) / v + q
+        xdot[:, IV] = -drag / m - g * s
+        xdot[:, IQ] = mom / iyy
+        if not derivatives:
+            return Evaluation(xdot, a)
+        b = x.shape[0]
+        fx = np.zeros((b, 6, 6))
+        fu = np.zeros((b, 6, 1))
+        jl, jd, jm = (np.asarray(a.jac[k], dtype=float) for k in ("lift", "drag", "moment"))
+        # aero jac axis 0: altitude, velocity, alpha, elevon
+        fx[:, IX, ITHETA] = -v * s
+        fx[:, IX, IALPHA] = v * s
+        fx[:, IX, IV] = c
+        fx[:, IZ, ITHETA] = v * c
+        fx[:, IZ, IALPHA] = -v * c
+        fx[:, IZ, IV] = s
+        fx[:, ITHETA, IQ] = 1.0
+        fx[:, IALPHA, IZ] = -jl[0] / (m * v)
+        fx[:, IALPHA, ITHETA] = -g * s / v
+        fx[:, IALPHA, IALPHA] = g * s / v - jl[2] / (m * v)
+        fx[:, IALPHA, IV] = -(g * c - lift / m) / v**2 - jl[1] / (m * v)
+        fx[:, IALPHA, IQ] = 1.0
+        fx[:, IV, IZ] = -jd[0] / m
+        fx[:, IV, ITHETA] = -g * c
+        fx[:, IV, IALPHA] = g * c - jd[2] / m
+        fx[:, IV, IV] = -jd[1] / m
+        fx[:, IQ, IZ] = jm[0] / iyy
+        fx[:, IQ, IALPHA] = jm[2] / iyy
+        fx[:, IQ, IV] = jm[1] / iyy
+        fu[:, IALPHA, 0] = -jl[3] / (m * v)
+        fu[:, IV, 0] = -jd[3] / m
+        fu[:, IQ, 0] = jm[3] / iyy
+        return Evaluation(xdot, a, fx, fu)
+
+    def _elevon(self, x, u, aero):
+        return u[:, 0]
+
+
+@dataclass(frozen=True)
+class ZeroMoment(Dynamics):
+    """Zero-moment model (eq. 2.23): state (x [ft], z [ft], θ [rad], α [rad], v [ft/s]),
+    pseudo-control Q [rad/s]; trimmed lift and drag, δe_trim recovered."""
+
+    name = "zero-moment"
+    state_names = ZERO_MOMENT_STATE_NAMES
+    state_units = ZERO_MOMENT_STATE_UNITS
+    control_names = ("q",)
+    control_units = ("rad/s",)
+
+    def _evaluate(self, x, u, derivatives):
+        m, g = self.mass, self.g
+        z, alpha, v = x[:, IZ], x[:, IALPHA], x[:, IV]
+        q = u[:, 0]
+        c, s = _flight_path(x)
+        a = self.aero.trimmed(z, v, alpha, derivatives=derivatives)
+        lift, drag = (np.asarray(a[k], dtype=float) for k in ("lift", "drag"))
+        xdot = np.empty_like(x)
+        xdot[:, IX] = v * c
+        xdot[:, IZ] = v * s
+        xdot[:, ITHETA] = q
+        xdot[:, IALPHA] = (g * c - lift / m) / v + q
+        xdot[:, IV] = -drag / m - g * s
+        if not derivatives:
+            return Evaluation(xdot, a)
+        b = x.shape[0]
+        fx = np.zeros((b, 5, 5))
+        fu = np.zeros((b, 5, 1))
+        jl, jd = (np.asarray(a.jac[k], dtype=float) for k in ("lift", "drag"))
+        # aero jac axis 0: altitude, velocity, alpha
+        fx[:, IX, ITHETA] = -v * s
+        fx[:, IX, IALPHA] = v * s
+        fx[:, IX, IV] = c
+        fx[:, IZ, ITHETA] = v * c
+        fx[:, IZ, IALPHA] = -v * c
+        fx[:, IZ, IV] = s
+        fx[:, IALPHA, IZ] = -jl[0] / (m * v)
+        fx[:, IALPHA, ITHETA] = -g * s / v
+        fx[:, IALPHA, IALPHA] = g * s / v - jl[2] / (m * v)
+        fx[:, IALPHA, IV] = -(g * c - lift / m) / v**2 - jl[1] / (m * v)
+        fx[:, IV, IZ] = -jd[0] / m
+        fx[:, IV, ITHETA] = -g * c
+        fx[:, IV, IALPHA] = g * c - jd[2] / m
+        fx[:, IV, IV] = -jd[1] / m
+        fu[:, ITHETA, 0] = 1.0
+        fu[:, IALPHA, 0] = 1.0
+        return Evaluation(xdot, a, fx, fu)
+
+    def _elevon(self, x, u, aero):
+        return aero["elevon"]
+
+
+MODELS = {"full-state": FullState, "zero-moment": ZeroMoment}
+
+
+def limits_from_config(cfg, model: str, aero: AeroModel) -> Limits:
+    """The domain of ``model`` flown with ``aero``, from the config's ``[domains]``.
+
+    α is limited to ``domains.alpha`` (±0.21 rad; for a zero-moment surrogate
+    ``domains.trim_alpha``), altitude to the atmosphere's range; surrogates
+    add their Mach range (``domains.mach``), the four-input ones their
+    altitude and velocity ranges; the full-state elevon to ``domains.elevon``.
+    """
+    d = cfg.domains
+    name = getattr(aero, "name", "direct")
+    atm = aero.atmosphere
+    alpha = d.alpha
+    altitude = (atm.z_min_ft, atm.z_max_ft)
+    mach = velocity = None
+    if name != "direct":
+        if name in ("lookup4", "tfc4"):
+            altitude = (max(altitude[0], d.altitude[0]), min(altitude[1], d.altitude[1]))
+            velocity = d.velocity
+        else:
+            mach = d.mach
+        if model == "zero-moment":
+            alpha = d.trim_alpha
+    return Limits(
+        alpha=tuple(alpha), altitude=tuple(altitude), mach=mach, velocity=velocity,
+        elevon=tuple(d.elevon) if model == "full-state" else None,
+    )
+
+
+def dynamics_from_config(cfg, model: str, aero: AeroModel, limits: bool = True) -> Dynamics:
+    """The ``full-state`` or ``zero-moment`` dynamics with ``aero``, g and limits from ``cfg``."""
+    if model not in MODELS:
+        raise InputError(f"model {model!r} is unknown; allowed: {', '.join(MODELS)}")
+    lim = limits_from_config(cfg, model, aero) if limits else None
+    return MODELS[model](aero=aero, g=cfg.constants.g, limits=lim)
+
+
+__all__ = [
+    "FULL_STATE_NAMES",
+    "FULL_STATE_UNITS",
+    "ZERO_MOMENT_STATE_NAMES",
+    "ZERO_MOMENT_STATE_UNITS",
+    "Dynamics",
+    "Evaluation",
+    "FullState",
+    "Limits",
+    "ZeroMoment",
+    "dynamics_from_config",
+    "limits_from_config",
+    "rk4_states",
+]

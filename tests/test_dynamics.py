@@ -1,0 +1,252 @@
+"""Equations of motion, their Jacobians and the RK4 step (hvtfc.dynamics)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from hvtfc.aero import AeroModel, AeroResult, DirectAero
+from hvtfc.dynamics import FullState, Limits, ZeroMoment, dynamics_from_config
+from hvtfc.errors import DomainError, InputError
+
+G = 32.174
+
+
+class ZeroAero(AeroModel):
+    """No lift, drag or moment (zero partials): the vehicle flies a ballistic arc."""
+
+    name = "zero"
+
+    def _full(self, z, v, alpha, elevon, derivatives):
+        zero = np.zeros_like(z)
+        vals = {"lift": zero, "drag": zero, "moment": zero, "t_max": zero + 400.0}
+        jac = {k: np.zeros((4, *z.shape)) for k in vals} if derivatives else {}
+        return AeroResult(vals, v / 1000.0, jac)
+
+    def _trimmed(self, z, v, alpha, derivatives):
+        zero = np.zeros_like(z)
+        vals = {"lift": zero, "drag": zero, "elevon": zero, "t_max": zero + 400.0}
+        jac = {k: np.zeros((3, *z.shape)) for k in vals} if derivatives else {}
+        return AeroResult(vals, v / 1000.0, jac)
+
+
+class SmoothAero(AeroModel):
+    """A smooth closed-form aero model with exact partials, to test the chain rule.
+
+    Dynamic pressure times area q = ½ ρ0 e^(−z/H) v² S; L = q (a_L α + b_L δe),
+    D = q (c0 + c1 α² + c2 δe²), M = q c (m0 + m_α α + m_δ δe); trimmed: δe
+    zeroes M, so δe(α) = −(m0 + m_α α)/m_δ.
+    """
+
+    name = "smooth"
+    rho0, H, S, c = 0.0023769, 23800.0, 100.0, 10.0
+    aL, bL, c0, c1, c2 = 2.0, 0.5, 0.02, 1.5, 0.8
+    m0, ma, md = 0.13, -0.5, -1.0
+
+    def _q(self, z, v):
+        q = 0.5 * self.rho0 * np.exp(-z / self.H) * v**2 * self.S
+        return q, -q / self.H, 2 * q / v
+
+    def _full(self, z, v, a, e, derivatives):
+        q, qz, qv = self._q(z, v)
+        cl = self.aL * a + self.bL * e
+        cd = self.c0 + self.c1 * a**2 + self.c2 * e**2
+        cm = self.c * (self.m0 + self.ma * a + self.md * e)
+        vals = {"lift": q * cl, "drag": q * cd, "moment": q * cm, "t_max": 400 + 1e-5 * v**2}
+        jac = {}
+        if derivatives:
+            zero = np.zeros_like(z)
+            jac = {
+                "lift": np.stack([qz * cl, qv * cl, q * self.aL, q * self.bL]),
+                "drag": np.stack([qz * cd, qv * cd, 2 * q * self.c1 * a, 2 * q * self.c2 * e]),
+                "moment": np.stack([qz * cm, qv * cm, q * self.c * self.ma, q * self.c * self.md]),
+                "t_max": np.stack([zero, 2e-5 * v, zero, zero]),
+            }
+        return AeroResult(vals, v / 1000.0, jac)
+
+    def _trimmed(self, z, v, a, derivatives):
+        q, qz, qv = self._q(z, v)
+        e = -(self.m0 + self.ma * a) / self.md
+        de = -self.ma / self.md
+        cl = self.aL * a + self.bL * e
+        cd = self.c0 + self.c1 * a**2 + self.c2 * e**2
+        vals = {"lift": q * cl, "drag": q * cd, "elevon": e, "t_max": 400 + 1e-5 * v**2}
+        jac = {}
+        if derivatives:
+            zero = np.zeros_like(z)
+            jac = {
+                "lift": np.stack([qz * cl, qv * cl, q * (self.aL + self.bL * de)]),
+                "drag": np.stack([qz * cd, qv * cd, q * (2 * self.c1 * a + 2 * self.c2 * e * de)]),
+                "elevon": np.stack([zero, zero, zero + de]),
+                "t_max": np.stack([zero, 2e-5 * v, zero]),
+            }
+        return AeroResult(vals, v / 1000.0, jac)
+
+
+@pytest.fixture(scope="module")
+def direct(vehicle, atmosphere):
+    return DirectAero(vehicle, atmosphere)
+
+
+@pytest.fixture(scope="module")
+def smooth(vehicle, atmosphere):
+    return SmoothAero(vehicle, atmosphere)
+
+
+def ballistic(t, z0, v0, gamma0):
+    """Closed-form drag-free flight: x, z [ft], v [ft/s], γ [rad] at times t [s]."""
+    vx, vz = v0 * np.cos(gamma0), v0 * np.sin(gamma0) - G * t
+    return vx * t, z0 + v0 * np.sin(gamma0) * t - 0.5 * G * t**2, np.hypot(vx, vz), np.arctan2(vz, vx)
+
+
+@pytest.mark.parametrize("model", ["full-state", "zero-moment"])
+def test_no_aero_flies_the_ballistic_parabola(cfg, vehicle, atmosphere, model):
+    dyn = dynamics_from_config(cfg, model, ZeroAero(vehicle, atmosphere), limits=False)
+    theta0, alpha0, v0 = 0.08, 0.03, 5000.0
+    x = np.array([0.0, 60000.0, theta0, alpha0, v0, 0.0][: dyn.n])
+    dt, n = 0.1, 100
+    for _ in range(n):
+        x = dyn.rk4_step(x, 0.0, dt)
+    xc, zc, vc, gc = ballistic(n * dt, 60000.0, v0, theta0 - alpha0)
+    assert x[0] == pytest.approx(xc, rel=1e-9)
+    assert x[1] == pytest.approx(zc, rel=1e-9)
+    assert x[4] == pytest.approx(vc, rel=1e-9)
+    assert x[2] - x[3] == pytest.approx(gc, abs=1e-9)  # γ = θ − α, θ constant
+    assert x[2] == theta0
+
+
+def test_rhs_matches_the_equations(cfg, smooth):
+    dyn = dynamics_from_config(cfg, "full-state", smooth)
+    x = np.array([10.0, 55000.0, 0.04, 0.02, 4800.0, 0.003])
+    de = 0.1
+    a = smooth.full(x[1], x[4], x[3], de)
+    m, iyy, gam = smooth.vehicle.mass, smooth.vehicle.iyy, x[2] - x[3]
+    want = [
+        x[4] * np.cos(gam), x[4] * np.sin(gam), x[5],
+        (G * np.cos(gam) - a["lift"] / m) / x[4] + x[5],
+        -a["drag"] / m - G * np.sin(gam), a["moment"] / iyy,
+    ]
+    np.testing.assert_allclose(dyn.rhs(x, de), want, rtol=1e-14)
+    zm = dynamics_from_config(cfg, "zero-moment", smooth)
+    t = smooth.trimmed(x[1], x[4], x[3])
+    f = zm.rhs(x[:5], 0.003)
+    assert f[2] == 0.003
+    assert f[3] == pytest.approx((G * np.cos(gam) - t["lift"] / m) / x[4] + 0.003, rel=1e-14)
+    out = zm.outputs(x[:5][None], [[0.003]])
+    assert out["elevon"][0] == pytest.approx(float(t["elevon"]))
+
+
+SCALE_FULL = np.array([1e3, 1e3, 1e-2, 1e-2, 1e2, 1e-2])
+
+
+def _fd(fun, x, scale, rel=1e-3):
+    """Central differences with steps ``rel * scale`` (large enough to beat rounding in x, z)."""
+    cols = []
+    for j in range(x.size):
+        h = rel * scale[j]
+        e = np.zeros_like(x)
+        e[j] = h
+        cols.append((fun(x + e) - fun(x - e)) / (2 * h))
+    return np.stack(cols, axis=-1)
+
+
+def _scaled_err(J, Jfd, out_scale, in_scale):
+    """Largest entry of D_out⁻¹ (J − J_fd) D_in relative to that of D_out⁻¹ J_fd D_in."""
+    s = in_scale[None, :] / out_scale[:, None]
+    return np.max(np.abs((J - Jfd) * s)) / np.max(np.abs(Jfd * s))
+
+
+@pytest.mark.parametrize("model", ["full-state", "zero-moment"])
+def test_continuous_jacobians_match_finite_differences(cfg, smooth, model):
+    dyn = dynamics_from_config(cfg, model, smooth)
+    n = dyn.n
+    x = np.array([100.0, 58000.0, 0.03, 0.015, 4900.0, 0.002][:n])
+    u = 0.12 if model == "full-state" else 0.004
+    f, fx, fu = dyn.jacobians(x, u)
+    sc = SCALE_FULL[:n]
+    fdx = _fd(lambda xx: dyn.rhs(xx, u), x, sc)
+    fdu = _fd(lambda uu: dyn.rhs(x, uu), np.array([u]), np.array([1e-2]))
+    out_scale = np.maximum(np.abs(f), 1e-3)
+    assert _scaled_err(fx, fdx, out_scale, sc) < 1e-7
+    np.testing.assert_allclose(fu, fdu, rtol=1e-6, atol=1e-12)
+
+
+@pytest.mark.parametrize("model", ["full-state", "zero-moment"])
+@pytest.mark.parametrize("dt", [0.2, 1.0])
+def test_rk4_jacobians_match_finite_differences(cfg, smooth, model, dt):
+    dyn = dynamics_from_config(cfg, model, smooth)
+    n = dyn.n
+    x = np.array([100.0, 58000.0, 0.03, 0.015, 4900.0, 0.002][:n])
+    u = 0.12 if model == "full-state" else 0.004
+    xn, Fx, Fu = dyn.rk4_step(x, u, dt, jacobian=True)
+    np.testing.assert_allclose(xn, dyn.rk4_step(x, u, dt), rtol=1e-15)
+    sc = SCALE_FULL[:n]
+    fdx = _fd(lambda xx: dyn.rk4_step(xx, u, dt), x, sc)
+    fdu = _fd(lambda uu: dyn.rk4_step(x, uu, dt), np.array([u]), np.array([1e-2]))
+    # every entry, relative to its own size where it is not negligible
+    big = np.abs(fdx) * (sc[None, :] / sc[:, None]) > 1e-8
+    np.testing.assert_allclose(Fx[big], fdx[big], rtol=1e-6)
+    np.testing.assert_allclose(Fu, fdu, rtol=1e-6, atol=1e-12)
+
+
+def test_rk4_jacobians_with_the_panel_method(cfg, direct):
+    """The direct model's partials are central differences, so agreement is looser."""
+    dyn = dynamics_from_config(cfg, "full-state", direct)
+    x = np.array([0.0, 60000.0, 0.01, 0.02, 5000.0, 0.001])
+    _, Fx, Fu = dyn.rk4_step(x, 0.12, 0.1, jacobian=True)
+    fdx = _fd(lambda xx: dyn.rk4_step(xx, 0.12, 0.1), x, SCALE_FULL, rel=1e-4)
+    fdu = _fd(lambda uu: dyn.rk4_step(x, uu, 0.1), np.array([0.12]), np.array([1e-2]), rel=1e-4)
+    assert _scaled_err(Fx, fdx, SCALE_FULL, SCALE_FULL) < 1e-4
+    np.testing.assert_allclose(Fu, fdu, rtol=1e-4, atol=1e-9)
+
+
+@pytest.mark.parametrize("model", ["full-state", "zero-moment"])
+def test_batch_equals_single(cfg, direct, model):
+    dyn = dynamics_from_config(cfg, model, direct)
+    rng = np.random.default_rng(3)
+    base = np.array([0.0, 60000.0, 0.0, 0.0, 5000.0, 0.0])[: dyn.n]
+    xs = base + rng.normal(size=(5, dyn.n)) * np.array([10, 500, 0.01, 0.01, 50, 0.002])[: dyn.n]
+    us = (0.13 if model == "full-state" else 0.0) + rng.normal(size=(5, 1)) * 0.01
+    xb, Fb, Gb = dyn.rk4_step(xs, us, 0.5, jacobian=True)
+    assert xb.shape == (5, dyn.n) and Fb.shape == (5, dyn.n, dyn.n) and Gb.shape == (5, dyn.n, 1)
+    for i in range(5):
+        xi, Fi, Gi = dyn.rk4_step(xs[i], us[i], 0.5, jacobian=True)
+        np.testing.assert_allclose(xb[i], xi, rtol=1e-12)
+        np.testing.assert_allclose(Fb[i], Fi, rtol=1e-7, atol=1e-12)
+        np.testing.assert_allclose(Gb[i], Gi, rtol=1e-7, atol=1e-12)
+
+
+def test_shapes_and_errors(cfg, direct):
+    fs = dynamics_from_config(cfg, "full-state", direct)
+    zm = dynamics_from_config(cfg, "zero-moment", direct)
+    assert isinstance(fs, FullState) and isinstance(zm, ZeroMoment)
+    assert (fs.n, fs.m, zm.n, zm.m) == (6, 1, 5, 1)
+    assert fs.state_units == ("ft", "ft", "rad", "rad", "ft/s", "rad/s")
+    x = np.array([0.0, 60000.0, 0.0, 0.0, 5000.0, 0.0])
+    assert fs.rhs(x, 0.13).shape == (6,)
+    assert fs.rhs(np.stack([x, x]), 0.13).shape == (2, 6)
+    assert fs.rhs(np.stack([x, x]), [0.13, 0.12]).shape == (2, 6)
+    with pytest.raises(InputError, match="state must have shape"):
+        fs.rhs(x[:5], 0.13)
+    with pytest.raises(InputError, match="control must have shape"):
+        fs.rhs(np.stack([x, x, x]), [0.1, 0.2])
+    with pytest.raises(InputError, match="unknown"):
+        dynamics_from_config(cfg, "half-state", direct)
+    with pytest.raises(DomainError):
+        fs.rhs(np.array([0.0, -10.0, 0.0, 0.0, 5000.0, 0.0]), 0.13)  # below the atmosphere
+
+
+def test_limits_and_violations(cfg, direct):
+    fs = dynamics_from_config(cfg, "full-state", direct)
+    assert fs.limits.alpha == tuple(cfg.domains.alpha) and fs.limits.mach is None
+    x = np.array([[0.0, 60000.0, 0.0, 0.0, 5000.0, 0.0], [0.0, 60000.0, 0.0, 0.25, 5000.0, 0.0],
+                  [0.0, 60000.0, 0.0, 0.0, 5000.0, 0.0]])
+    bad, why = fs.violations(x, [[0.1], [0.1], [0.3]])
+    assert bad.tolist() == [False, True, True]
+    assert "alpha = 0.25" in why[0] and "elevon = 0.3" in why[1]
+    with pytest.raises(DomainError, match="alpha"):
+        fs.check(x[1], 0.1)
+    lim = Limits(alpha=(-0.1, 0.21), altitude=(0.0, 1e5), mach=(3.0, 7.0))
+    zm = ZeroMoment(direct, G, lim)
+    bad, why = zm.violations(np.array([[0, 60000.0, 0, 0, 9000.0], [0, 60000.0, 0, 0, 5000.0]]), 0.0)
+    assert bad.tolist() == [True, False] and "Mach" in why[0]
