@@ -38,7 +38,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from hvtfc.errors import DomainError, InputError
-from hvtfc.surrogates.legendre import cgl_nodes, legendre_rows
+from hvtfc.surrogates.legendre import cgl_nodes, legendre_rows, to_unit
 
 __all__ = ["OUTSIDE_POLICIES", "TFCSurrogate", "prepare_inputs"]
 
@@ -258,9 +258,7 @@ class TFCSurrogate:
                 raise InputError(
                     f"input {names[j]!r}: {x.size} nodes cannot determine {basis[j]} polynomials"
                 )
-            a, b = doms[j]
-            z = (x - a) * (2.0 / (b - a)) - 1.0
-            A = legendre_rows(z, basis[j])[0].T  # (n_j, N_j)
+            A = legendre_rows(to_unit(x, *doms[j]), basis[j])[0].T  # (n_j, N_j)
             pinv, _, rank, _ = np.linalg.lstsq(A, np.eye(x.size), rcond=None)
             if rank < basis[j]:
                 raise InputError(
@@ -401,10 +399,11 @@ class TFCSurrogate:
             # 4 MiB: a few page faults instead of one per 4 KiB. Untouched pages cost nothing.
             n_work = max(n_work, _HUGE_BYTES // 8)
         work = np.empty(n_work)
-        z_buf, rows_buf, kr_buf, *bufs = np.split(
-            work[: sum(sizes) * chunk], np.cumsum(sizes)[:-1] * chunk
+        ends = list(itertools.accumulate(n * chunk for n in sizes))
+        bufs = [work[e - n * chunk : e] for n, e in zip(sizes, ends, strict=True)]
+        z_buf, rows_buf, kr_buf, head_bufs, g_buf, part_bufs = (
+            bufs[0], bufs[1], bufs[2], bufs[3:5], bufs[5], bufs[6:]
         )
-        head_bufs, g_buf, part_bufs = bufs[:2], bufs[2], bufs[3:]
         lower, scale = self.domains[:, 0], self.scale
 
         for start in range(0, n_pts, chunk):
