@@ -24,9 +24,9 @@ import numpy as np
 from hvtfc.errors import InputError
 from hvtfc.surrogates.tfc import (
     OUTSIDE_POLICIES,
-    _as_basis,
     _as_domains,
     _as_names,
+    _as_sizes,
     _check_kind,
     _decode_names,
     _decode_str,
@@ -132,7 +132,7 @@ class LookupTable:
         (names, ``outside``) go to the constructor.
         """
         doms = _as_domains(domains)
-        counts = _as_basis(nodes, doms.shape[0])
+        counts = _as_sizes(nodes, doms.shape[0])
         axes = [np.linspace(a, b, n) for (a, b), n in zip(doms, counts, strict=True)]
         values = np.asarray(func(*np.meshgrid(*axes, indexing="ij")), dtype=float)
         return cls(domains=doms, values=values, **kwargs)

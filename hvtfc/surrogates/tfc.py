@@ -149,7 +149,7 @@ class TFCSurrogate:
     def __post_init__(self) -> None:
         domains = _as_domains(self.domains)
         d = domains.shape[0]
-        basis = _as_basis(self.basis, d)
+        basis = _as_sizes(self.basis, d)
         xi = np.array(self.xi, dtype=float)
         if xi.ndim != d + 1 or xi.shape[1:] != basis:
             raise InputError(
@@ -234,7 +234,7 @@ class TFCSurrogate:
         """
         doms = _as_domains(domains)
         d = doms.shape[0]
-        basis = _as_basis(basis, d)
+        basis = _as_sizes(basis, d)
         if len(axes_points) != d:
             raise InputError(f"expected {d} node arrays (one per domain), got {len(axes_points)}")
         names = _as_names(input_names, d, "input", "x")
@@ -298,7 +298,7 @@ class TFCSurrogate:
         """
         doms = _as_domains(domains)
         d = doms.shape[0]
-        counts = _as_basis(n_points, d)
+        counts = _as_sizes(n_points, d)
         axes = [cgl_nodes(n, a, b) for n, (a, b) in zip(counts, doms, strict=True)]
         values = np.asarray(func(*np.meshgrid(*axes, indexing="ij")), dtype=float)
         return cls.fit_tensor(axes, values, basis, doms, **kwargs)
@@ -558,7 +558,7 @@ def _as_domains(domains) -> np.ndarray:
     return doms
 
 
-def _as_basis(sizes, d: int) -> tuple[int, ...]:
+def _as_sizes(sizes, d: int) -> tuple[int, ...]:
     """Per-axis sizes from an int (same on every axis) or a sequence of d ints."""
     if _is_int(sizes):
         sizes = (sizes,) * d
