@@ -1,0 +1,62 @@
+"""``hvtfc carleman``: the appendix's Carleman linearisation study."""
+
+from __future__ import annotations
+
+import typer
+
+from hvtfc.cli import app
+from hvtfc.cli.common import console, print_json, run_stage_cli, state, table
+from hvtfc.errors import InputError
+
+COLUMNS = ["approach", "eq.", "n", "m", "iterations", "time (s)", "× original", "cost",
+           "terminal error", "model term. err.", "max |Δx|", "max |Δu|", "converged"]
+
+
+SHORT = {"original": "original", "bilinear": "1 bilinear", "lifted_controls": "2 lifted u",
+         "feedback": "3 gain k'", "feedback_literal": "3, A.8 as printed"}
+
+
+def _cells(r: dict) -> list:
+    return [SHORT.get(r["approach"], r["approach"]), r["equation"], r["states"], r["controls"], r["iterations"], r["time_s"],
+            r["time_ratio"], r["cost"], r["terminal_error"], r["model_terminal_error"],
+            r["max_state_error"], r["max_control_error"], "yes" if r["converged"] else r["stop_reason"]]
+
+
+@app.command()
+def carleman(
+    json_out: bool = typer.Option(False, "--json", help="Print the table as JSON."),
+    repeats: int = typer.Option(None, "--repeats", help="Solves per problem; the fastest time is reported [default: 3]."),
+):
+    """Appendix: eq. A.7 by DPIP on the original system and its Carleman embeddings (A.3, A.4, A.6)."""
+    options = {}
+    if repeats is not None:
+        if not 1 <= repeats <= 100:
+            raise InputError(f"--repeats {repeats} must lie in [1, 100]")
+        options["repeats"] = repeats
+    r = run_stage_cli("carleman", options)
+    meta = r.artifact.meta
+    if json_out:
+        print_json({"spec": meta["spec"], "rows": meta["rows"], "a8_literal": meta["a8_literal"],
+                    "negative_result": meta["negative_result"]})
+        return
+    if state().quiet:
+        return
+    s = meta["spec"]
+    title = (f"Appendix: x' = x + εx² + u, ε = {s['epsilon']:g}, order {s['order']}, "
+             f"{s['nodes']} nodes (errors against the original solution)")
+    t = table(title, COLUMNS, [_cells(row) for row in meta["rows"]])
+    t.add_section()
+    t.add_row(*[c if isinstance(c, str) else (f"{c:.5g}" if isinstance(c, float) else str(c))
+                for c in _cells(meta["a8_literal"])])
+    console.print(t)
+    nr = meta["negative_result"]
+    console.print(
+        "terminal error: |x(tf) − xf| of the original system driven by the approach's control; "
+        "model term. err.: |y1(tf) − xf| in the approach's own model; last row (not part of the "
+        "study): Approach 3 with eq. A.8's penalty as printed, (k'−1)², instead of u² = (k'−1)²x².\n"
+        f"negative result (every lifted system slower and less accurate): "
+        f"{'reproduced' if nr['reproduced'] else 'NOT reproduced'} "
+        f"(slower: {nr['slower']}, less accurate: {nr['less_accurate']})"
+    )
+    if "figure" in meta:
+        console.print(f"figure: {state().artifacts / meta['figure']}")
