@@ -140,6 +140,10 @@ class OCP1Cfg:
     step_scaling: float = rng(1e-6, 1.0)
     tol_u: float = rng(1e-14, 1.0)
     max_iter: int = rng(1, 100_000)
+    hessian: str = rng(choices=("full", "gauss-newton"))
+    stop_rule: str = rng(choices=("thesis", "kkt", "either"))
+    kkt_tol: float = rng(1e-14, 1.0)
+    mu0: float = rng(1e-12, 1e3)
 
 
 @dataclass(frozen=True)
@@ -150,6 +154,10 @@ class OCP2Cfg:
     step_scaling: float = rng(1e-6, 1.0)
     tol_u: float = rng(1e-14, 1.0)
     max_iter: int = rng(1, 100_000)
+    hessian: str = rng(choices=("full", "gauss-newton"))
+    stop_rule: str = rng(choices=("thesis", "kkt", "either"))
+    kkt_tol: float = rng(1e-14, 1.0)
+    mu0: float = rng(1e-12, 1e3)
     above_x: tuple[float, float] = rng(-1e9, 1e9, length=2)
     above_z: float = rng(0.0, 282152.0)
     below_x: tuple[float, float] = rng(-1e9, 1e9, length=2)
@@ -164,7 +172,17 @@ class OCP3Cfg:
     step_scaling: float = rng(1e-6, 1.0)
     tol_u: float = rng(1e-14, 1.0)
     max_iter: int = rng(1, 100_000)
+    hessian: str = rng(choices=("full", "gauss-newton"))
+    stop_rule: str = rng(choices=("thesis", "kkt", "either"))
+    kkt_tol: float = rng(1e-14, 1.0)
+    mu0: float = rng(1e-12, 1e3)
     t_limit: float = rng(0.0, 1e5)
+
+
+@dataclass(frozen=True)
+class SolveCfg:
+    problems: tuple[int, ...] = rng(1, 3)
+    aero: tuple[str, ...] = rng(choices=("tfc", "direct"))
 
 
 @dataclass(frozen=True)
@@ -194,6 +212,7 @@ class Config:
     ocp1: OCP1Cfg
     ocp2: OCP2Cfg
     ocp3: OCP3Cfg
+    solve: SolveCfg
     carleman: CarlemanCfg
     source: str = "<memory>"
 
@@ -252,6 +271,12 @@ def _convert(src: str, key: str, value, typ, md):
         if not value:
             raise _fail(src, key, value, "a non-empty list")
         elem = args[0]
+        if elem is str:
+            choices = md.get("choices") or ()
+            for i, v in enumerate(value):
+                if not isinstance(v, str) or (choices and v not in choices):
+                    raise _fail(src, f"{key}[{i}]", v, "one of " + ", ".join(choices))
+            return tuple(value)
         return tuple(_check_number(src, f"{key}[{i}]", v, elem, md) for i, v in enumerate(value))
     if origin is dict:
         if not isinstance(value, dict) or not value:

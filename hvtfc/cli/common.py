@@ -89,11 +89,14 @@ def parse_list(text: str | None, name: str) -> list[float] | None:
 
 
 def table(title: str, columns: list[str], rows: list[list], fmt: str = "{:.5g}") -> Table:
-    t = Table(title=title, show_lines=False)
+    from rich.markup import escape
+
+    t = Table(title=escape(title), show_lines=False)
     for c in columns:
-        t.add_column(c, justify="right")
+        t.add_column(escape(c), justify="right")
     for r in rows:
-        t.add_row(*[fmt.format(v) if isinstance(v, float) else ("—" if v is None else str(v)) for v in r])
+        t.add_row(*[escape(fmt.format(v)) if isinstance(v, float) else ("—" if v is None else escape(str(v)))
+                    for v in r])
     return t
 
 

@@ -9,6 +9,8 @@ sea-level values passed in, so the English constants come from the config.
 
 from __future__ import annotations
 
+import bisect
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -41,6 +43,8 @@ def _layer_bases() -> tuple[np.ndarray, np.ndarray]:
 
 
 _T_BASE_K, _P_BASE = _layer_bases()
+_H_BASE_LIST, _LAPSE_LIST = _H_BASE_KM.tolist(), _LAPSE_K_PER_KM.tolist()
+_T_BASE_LIST, _P_BASE_LIST = _T_BASE_K.tolist(), _P_BASE.tolist()
 
 
 @dataclass(frozen=True)
@@ -75,6 +79,8 @@ class Atmosphere:
             DomainError: an altitude outside [z_min_ft, z_max_ft].
         """
         z = as_finite_array(altitude_ft, "altitude_ft")
+        if z.size == 1:
+            return self._ratios_one(z)
         check_range(z, "altitude_ft", self.z_min_ft, self.z_max_ft, "ft")
         h_km = (self.earth_radius_ft * z / (self.earth_radius_ft + z)) / _FT_PER_KM
         layer = np.clip(np.searchsorted(_H_BASE_KM, h_km, side="right") - 1, 0, len(_H_BASE_KM) - 1)
@@ -89,6 +95,23 @@ class Atmosphere:
         delta = _P_BASE[layer] * np.where(iso, p_iso, p_grad)
         phi = temp / _T_SL_K
         return delta, phi
+
+    def _ratios_one(self, z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The same relations for one altitude in scalar arithmetic (the trajectory hot path)."""
+        zf = float(z.reshape(-1)[0])
+        if not self.z_min_ft <= zf <= self.z_max_ft:
+            check_range(z, "altitude_ft", self.z_min_ft, self.z_max_ft, "ft")
+        h_km = self.earth_radius_ft * zf / (self.earth_radius_ft + zf) / _FT_PER_KM
+        i = min(max(bisect.bisect_right(_H_BASE_LIST, h_km) - 1, 0), len(_H_BASE_LIST) - 1)
+        dh = h_km - _H_BASE_LIST[i]
+        lapse, t_b = _LAPSE_LIST[i], _T_BASE_LIST[i]
+        temp = t_b + lapse * dh
+        if lapse == 0.0:
+            delta = _P_BASE_LIST[i] * math.exp(-_GMR_K_PER_KM * dh / t_b)
+        else:
+            delta = _P_BASE_LIST[i] * (t_b / temp) ** (_GMR_K_PER_KM / lapse)
+        shape = z.shape
+        return np.full(shape, delta), np.full(shape, temp / _T_SL_K)
 
     def __call__(self, altitude_ft) -> dict[str, np.ndarray]:
         """Every atmospheric quantity at a geometric altitude [ft].
@@ -126,6 +149,14 @@ class Atmosphere:
         z = np.asarray(altitude_ft, dtype=float)
         delta, phi = self.ratios(z)
         r = self.earth_radius_ft
+        if z.size == 1:  # scalar arithmetic on the trajectory hot path
+            zf = float(z.reshape(-1)[0])
+            dh_dz = (r / (r + zf)) ** 2 / _FT_PER_KM
+            h = r * zf / (r + zf) / _FT_PER_KM
+            i = min(max(bisect.bisect_right(_H_BASE_LIST, h) - 1, 0), len(_H_BASE_LIST) - 1)
+            t_k = float(phi.reshape(-1)[0]) * _T_SL_K
+            dd = -float(delta.reshape(-1)[0]) * _GMR_K_PER_KM / t_k * dh_dz
+            return np.full(z.shape, dd), np.full(z.shape, _LAPSE_LIST[i] / _T_SL_K * dh_dz)
         dh_dz_km = (r / (r + z)) ** 2 / _FT_PER_KM  # geopotential km per geometric ft
         h_km = (r * z / (r + z)) / _FT_PER_KM
         layer = np.clip(np.searchsorted(_H_BASE_KM, h_km, side="right") - 1, 0, len(_H_BASE_KM) - 1)

@@ -1,0 +1,94 @@
+"""``hvtfc solve-ocp``: the thesis's three optimal control problems with DPIP."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import typer
+
+from hvtfc.cli import app
+from hvtfc.cli.common import console, info, print_json, run_stage_cli, state, table
+from hvtfc.errors import InputError
+
+
+def _problems(text: str) -> list[int]:
+    if text == "all":
+        return [1, 2, 3]
+    try:
+        p = int(text)
+    except ValueError:
+        p = None
+    if p not in (1, 2, 3):
+        raise InputError(f"--problem {text!r} is invalid; allowed: 1, 2, 3 or all")
+    return [p]
+
+
+def _aeros(text: str | None) -> list[str] | None:
+    if text is None:
+        return None
+    vals = [t.strip() for t in text.split(",") if t.strip()]
+    bad = [v for v in vals if v not in ("tfc", "direct")]
+    if bad or not vals:
+        raise InputError(f"--aero {text!r} is invalid; allowed: tfc, direct (comma-separated)")
+    return vals
+
+
+@app.command("solve-ocp")
+def solve_ocp(
+    problem: str = typer.Option("all", "--problem", "-p", help="1, 2, 3 or all."),
+    aero: str = typer.Option(None, "--aero", help="tfc, direct or both comma-separated [default: the config's solve.aero]."),
+    hessian: str = typer.Option(None, "--hessian", help="full or gauss-newton [default: the config's per problem]."),
+    json_out: bool = typer.Option(False, "--json", help="Print one JSON object per solved problem."),
+    output: Path = typer.Option(None, "--output", "-o", help="Also write the solutions to this HDF5 file."),
+):
+    """Solve OCPs 1–3 (Table 4.2) and re-fly every solution through the panel model.
+
+    Writes <artifacts>/ocp.h5 and the figures 4.1–4.5; needs fit-xi for the TFC model.
+    """
+    if hessian is not None and hessian not in ("full", "gauss-newton"):
+        raise InputError(f"--hessian {hessian!r} is invalid; allowed: full, gauss-newton")
+    if output is not None and output.suffix.lower() not in (".h5", ".hdf5"):
+        raise InputError(f"--output {output} must end in .h5 or .hdf5")
+    options = {}
+    probs = _problems(problem)
+    if probs != [1, 2, 3]:
+        options["problems"] = probs
+    aeros = _aeros(aero)
+    if aeros is not None:
+        options["aero"] = aeros
+    if hessian is not None:
+        options["hessian"] = hessian
+    r = run_stage_cli("solve-ocp", options)
+    rows = r.artifact.meta["table_4_2"]
+    if output is not None:
+        import shutil
+
+        from hvtfc.io import atomic_write
+
+        atomic_write(output, lambda tmp: shutil.copyfile(r.path, tmp), mode="path")
+        info(f"wrote {output}")
+    if json_out:
+        out = []
+        for row in rows:
+            prefix = f"ocp{row['problem']}/{row['aero']}"
+            out.append({
+                "problem": row["problem"], "aero": row["aero"], "converged": row["converged"],
+                "stop_reason": row["stop_reason"], "iterations": row["iterations"], "time_s": row["time_s"],
+                "cost": row["cost"], "max_violation": row["max_violation"],
+                "times": r.artifact[f"{prefix}/times"], "states": r.artifact[f"{prefix}/states"],
+                "controls": r.artifact[f"{prefix}/controls"],
+            })
+        print_json(out)
+        return
+    if state().quiet:
+        return
+    cols = ["OCP", "aero", "converged", "iterations", "thesis it.", "time [s]", "thesis [s]", "cost J",
+            "thesis J", "re-flown J", "re-flown violation", "stop reason"]
+    body = []
+    for row in rows:
+        viol = row["refly_violations"] or {}
+        worst = ", ".join(f"{k} {v:.3g}" for k, v in viol.items() if v > 0) or "none"
+        body.append([row["problem"], row["aero"], "yes" if row["converged"] else "NO", row["iterations"],
+                     row["thesis_iterations"], row["time_s"], row["thesis_time_s"], row["cost"],
+                     row["thesis_cost"], row["refly_cost"], worst, row["stop_reason"]])
+    console.print(table("Table 4.2: DPIP solutions (thesis beside); re-flown through the panel model", cols, body, "{:.4g}"))

@@ -1,0 +1,148 @@
+"""Figures of the optimal control problems: 4.1–4.5, iteration histories, re-flown checks."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+from matplotlib.patches import Rectangle
+
+from hvtfc.dynamics import IALPHA, IX, IZ
+from hvtfc.report.figures import plt, save
+
+STYLE = {"tfc": ("tab:blue", "-"), "direct": ("tab:green", "--")}
+
+
+def _trajectory(ax, sols, number, cfg, with_zones=False):
+    first = next(iter(sols.values()))[0]
+    un = first.uncontrolled
+    ax.plot(un[:, IX] / 1e3, un[:, IZ] / 1e3, color="gray", ls=":", label="uncontrolled (initial control)")
+    for a, (sol, check) in sols.items():
+        c, ls = STYLE[a]
+        X = sol.result.X
+        ax.plot(X[:, IX] / 1e3, X[:, IZ] / 1e3, color=c, ls=ls, label=f"optimised, {a} aero")
+        if check.get("fine_states") is not None and a == "tfc":
+            fs = check["fine_states"]
+            ax.plot(fs[:, IX] / 1e3, fs[:, IZ] / 1e3, color="k", lw=0.6, alpha=0.6,
+                    label="tfc controls re-flown, panel model")
+    if with_zones:
+        o = cfg.ocp2
+        ylo, yhi = ax.get_ylim()
+        ax.add_patch(Rectangle((o.above_x[0] / 1e3, ylo), (o.above_x[1] - o.above_x[0]) / 1e3,
+                               o.above_z / 1e3 - ylo, color="red", alpha=0.2, label="no-fly zones"))
+        ax.add_patch(Rectangle((o.below_x[0] / 1e3, o.below_z / 1e3), (o.below_x[1] - o.below_x[0]) / 1e3,
+                               yhi - o.below_z / 1e3, color="red", alpha=0.2))
+    ax.set_xlabel("downrange x [1000 ft]")
+    ax.set_ylabel("altitude z [1000 ft]")
+    ax.legend(fontsize=7)
+
+
+def ocp1_figure(cfg, sols, path) -> Path:
+    fig, axes = plt.subplots(1, 3, figsize=(14, 4))
+    _trajectory(axes[0], sols, 1, cfg)
+    for a, (sol, _) in sols.items():
+        c, ls = STYLE[a]
+        axes[1].plot(sol.times, sol.result.X[:, IALPHA], color=c, ls=ls, label=f"α, {a}")
+        axes[2].step(sol.times[:-1], sol.result.U[:, 0], where="post", color=c, ls=ls, label=f"δe, {a}")
+    first = next(iter(sols.values()))[0]
+    axes[1].plot(first.times, first.uncontrolled[:, IALPHA], color="gray", ls=":", label="uncontrolled")
+    axes[1].axhline(cfg.ocp1.alpha_ref, color="k", lw=0.8, label=f"α_ref = {cfg.ocp1.alpha_ref} rad")
+    axes[1].set_xlabel("t [s]")
+    axes[1].set_ylabel("α [rad]")
+    axes[2].set_xlabel("t [s]")
+    axes[2].set_ylabel("δe [rad]")
+    for ax in axes[1:]:
+        ax.legend(fontsize=7)
+    fig.suptitle("Figure 4.1: OCP 1, angle-of-attack tracking (full state)")
+    return save(fig, path)
+
+
+def ocp2_figures(cfg, sols, path_traj, path_q) -> list[Path]:
+    fig, axes = plt.subplots(1, 2, figsize=(13, 4.2))
+    _trajectory(axes[0], sols, 2, cfg, with_zones=True)
+    for a, (sol, _) in sols.items():
+        c, ls = STYLE[a]
+        X = sol.result.X
+        axes[1].plot(sol.times, X[:, IALPHA], color=c, ls=ls, label=f"α, {a}")
+        axes[1].plot(sol.times, X[:, 2], color=c, ls=ls, alpha=0.5, label=f"θ, {a}")
+    axes[1].set_xlabel("t [s]")
+    axes[1].set_ylabel("angle [rad]")
+    axes[1].legend(fontsize=7)
+    fig.suptitle("Figure 4.2: OCP 2, two no-fly zones (zero moment)")
+    out = [save(fig, path_traj)]
+    fig, ax = plt.subplots(figsize=(7, 4))
+    ax2 = ax.twinx()
+    for a, (sol, _) in sols.items():
+        c, ls = STYLE[a]
+        ax.step(sol.times[:-1], sol.result.U[:, 0], where="post", color=c, ls=ls, label=f"Q, {a}")
+        ax2.plot(sol.times, sol.elevon, color=c, ls=ls, alpha=0.5, marker=".", ms=3, label=f"δe_trim, {a}")
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("pitch rate Q [rad/s]")
+    ax2.set_ylabel("recovered elevon δe_trim [rad]")
+    h1, l1 = ax.get_legend_handles_labels()
+    h2, l2 = ax2.get_legend_handles_labels()
+    ax.legend(h1 + h2, l1 + l2, fontsize=7)
+    ax.set_title("Figure 4.3: OCP 2 pseudo-control and recovered elevon")
+    out.append(save(fig, path_q))
+    return out
+
+
+def ocp3_figures(cfg, sols, path_traj, path_temp) -> list[Path]:
+    fig, ax = plt.subplots(figsize=(7, 4.2))
+    _trajectory(ax, sols, 3, cfg)
+    ax.set_title("Figure 4.4: OCP 3, temperature-limited flight (zero moment)")
+    out = [save(fig, path_traj)]
+    fig, ax = plt.subplots(figsize=(7, 4.2))
+    first = next(iter(sols.values()))[0]
+    from hvtfc.aero import DirectAero
+    from hvtfc.physics import atmosphere_from_config, vehicle_from_config
+
+    direct = DirectAero(vehicle_from_config(cfg), atmosphere_from_config(cfg))
+    un = first.uncontrolled
+    t_un = direct.trimmed(un[:, IZ], un[:, 4], un[:, IALPHA])["t_max"]
+    ax.plot(first.times, t_un, color="gray", ls=":", label="uncontrolled")
+    for a, (sol, _) in sols.items():
+        c, ls = STYLE[a]
+        ax.plot(sol.times, sol.t_max, color=c, ls=ls, label=f"optimised, {a} aero")
+    ax.axhline(cfg.ocp3.t_limit, color="red", lw=1, label=f"limit {cfg.ocp3.t_limit:g} R")
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("leading-surface T_max [R]")
+    ax.set_title("Figure 4.5: OCP 3 leading-surface temperature")
+    ax.legend(fontsize=7)
+    out.append(save(fig, path_temp))
+    return out
+
+
+def history_figure(solutions, path) -> Path:
+    fig, axes = plt.subplots(1, 2, figsize=(12, 4))
+    for (p, a), (sol, _) in solutions.items():
+        h = sol.history
+        ls = STYLE[a][1]
+        it = np.arange(1, len(h["cost"]) + 1)
+        axes[0].semilogy(it, np.abs(h["cost"]) + 1e-300, ls=ls, label=f"OCP {p}, {a}")
+        axes[1].semilogy(it, np.asarray(h["du"]) + 1e-300, ls=ls, label=f"OCP {p}, {a}")
+    axes[0].set_xlabel("DPIP iteration")
+    axes[0].set_ylabel("cost J [-]")
+    axes[1].set_xlabel("DPIP iteration")
+    axes[1].set_ylabel("‖δu‖∞ [rad or rad/s]")
+    for ax in axes:
+        ax.legend(fontsize=7)
+    fig.suptitle("DPIP convergence: cost and control change per iteration")
+    return save(fig, path)
+
+
+def ocp_figures(cfg, solutions, folder) -> list[Path]:
+    folder = Path(folder)
+    by_problem: dict[int, dict] = {}
+    for (p, a), v in solutions.items():
+        by_problem.setdefault(p, {})[a] = v
+    out = []
+    if 1 in by_problem:
+        out.append(ocp1_figure(cfg, by_problem[1], folder / "fig_4_1_ocp1.png"))
+    if 2 in by_problem:
+        out += ocp2_figures(cfg, by_problem[2], folder / "fig_4_2_ocp2.png", folder / "fig_4_3_ocp2_controls.png")
+    if 3 in by_problem:
+        out += ocp3_figures(cfg, by_problem[3], folder / "fig_4_4_ocp3.png", folder / "fig_4_5_ocp3_temperature.png")
+    if solutions:
+        out.append(history_figure(solutions, folder / "fig_ocp_convergence.png"))
+    return out
