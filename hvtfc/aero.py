@@ -56,6 +56,17 @@ class AeroResult:
         return self.values[key]
 
 
+def _same_float_arrays(*arrays) -> bool:
+    """True when every argument is a finite float64 ndarray of one shape (no conversion needed)."""
+    first = arrays[0]
+    if not isinstance(first, np.ndarray) or first.dtype != np.float64:
+        return False
+    for a in arrays[1:]:
+        if not isinstance(a, np.ndarray) or a.dtype != np.float64 or a.shape != first.shape:
+            return False
+    return all(np.isfinite(a).all() for a in arrays)
+
+
 class AeroModel:
     """Base of every aerodynamic model; subclasses implement ``_full`` and ``_trimmed``.
 
@@ -82,6 +93,8 @@ class AeroModel:
     # -- public ----------------------------------------------------------------
     def full(self, altitude_ft, velocity_fps, alpha, elevon, derivatives: bool = False) -> AeroResult:
         """Lift, drag, moment and T_max at (altitude [ft], velocity [ft/s], α [rad], δe [rad])."""
+        if _same_float_arrays(altitude_ft, velocity_fps, alpha, elevon):  # the trajectory hot path
+            return self._full(altitude_ft, velocity_fps, alpha, elevon, derivatives)
         z, v, a, e = broadcast(
             {
                 "altitude_ft": as_finite_array(altitude_ft, "altitude_ft"),
@@ -94,6 +107,8 @@ class AeroModel:
 
     def trimmed(self, altitude_ft, velocity_fps, alpha, derivatives: bool = False) -> AeroResult:
         """Trimmed lift, drag, δe_trim and T_max at (altitude [ft], velocity [ft/s], α [rad])."""
+        if _same_float_arrays(altitude_ft, velocity_fps, alpha):  # the trajectory hot path
+            return self._trimmed(altitude_ft, velocity_fps, alpha, derivatives)
         z, v, a = broadcast(
             {
                 "altitude_ft": as_finite_array(altitude_ft, "altitude_ft"),

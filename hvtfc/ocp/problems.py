@@ -26,6 +26,7 @@ started, until the set no longer changes (:func:`solve_ocp`).
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from dataclasses import dataclass, field
 
@@ -405,8 +406,6 @@ def solve_ocp(number: int, cfg, aero, *, hessian: str | None = None, max_iter: i
         outer += 1
         opts = ocp.options
         if progress is not None:
-            import dataclasses
-
             limit = opts.max_iter
             opts = dataclasses.replace(
                 opts, callback=lambda info, lim=limit: progress(
@@ -427,6 +426,8 @@ def solve_ocp(number: int, cfg, aero, *, hessian: str | None = None, max_iter: i
             settled = False
             break
         ocp = build_ocp(number, cfg, aero, zones=new_zones, hessian=hessian, max_iter=max_iter)
+        # warm start from the previous controls (a small barrier start fails here:
+        # the changed zone nodes start infeasible and need the barrier's room)
         u_start = res.U
     elapsed = time.perf_counter() - t0
     X, U = res.X, res.U

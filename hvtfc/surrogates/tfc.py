@@ -55,6 +55,9 @@ _FORMAT_VERSION = 1
 #: Evaluation goes through one workspace per call of at most this many bytes
 #: (blocks of points sized to fit); see TFCSurrogate._evaluate_flat.
 _CHUNK_BYTES = 16 << 20
+
+#: Up to this many points, evaluation takes the direct small-input path.
+_SMALL_POINTS = 32
 #: Below this a workspace comes from the C heap and is reused from call to call ...
 _SMALL_BYTES = 128 << 10
 #: ... above it, it is fresh memory, cheapest in huge pages: numpy requests them from 4 MiB.
@@ -323,7 +326,10 @@ class TFCSurrogate:
             raise InputError(f"derivatives must be 0, 1 or 2, got {derivatives!r}")
         policy = self.outside if outside is None else outside
         flat, shape, mask = prepare_inputs(inputs, self.domains, self.input_names, policy)
-        out = self._evaluate_flat(flat, derivatives)
+        if 0 < flat[0].size <= _SMALL_POINTS:
+            out = self._evaluate_small(flat, derivatives)
+        else:
+            out = self._evaluate_flat(flat, derivatives)
         if mask is not None:
             for arr in out:
                 arr[..., mask] = np.nan
@@ -333,6 +339,45 @@ class TFCSurrogate:
     def __call__(self, *inputs, derivatives: int = 0, outside: str | None = None):
         """Same as :meth:`evaluate`."""
         return self.evaluate(*inputs, derivatives=derivatives, outside=outside)
+
+    def _evaluate_small(self, x: list[np.ndarray], order: int) -> tuple[np.ndarray, ...]:
+        """The same result for a handful of points (a trajectory's single node).
+
+        One Khatri–Rao row per point of all axes' Legendre rows, multiplied by ξ
+        as a matrix: a few small numpy calls instead of the blocked machinery,
+        whose fixed cost dominates below ~``_SMALL_POINTS`` points.
+        """
+        d, basis, n_out = self.n_inputs, self.basis, self.n_outputs
+        n_pts = x[0].size
+        rows = []
+        for j in range(d):
+            a, c = self.domains[j, 0], self.scale[j]
+            if n_pts == 1:
+                rows.append(_legendre_rows_one(float((x[j][0] - a) * c - 1.0), basis[j], order))
+            else:
+                rows.append(legendre_rows((x[j] - a) * c - 1.0, basis[j], order))  # (order+1, N_j, P)
+        xi_t = self.xi.reshape(n_out, -1).T  # (∏N, n_out)
+
+        def product(orders) -> np.ndarray:
+            phi = rows[0][orders[0]].T  # (P, N_1)
+            for j in range(1, d):
+                phi = (phi[:, :, None] * rows[j][orders[j]].T[:, None, :]).reshape(n_pts, -1)
+            return (phi @ xi_t).T  # (n_out, P)
+
+        values = product((0,) * d)
+        if order == 0:
+            return (values,)
+        grad = np.empty((n_out, d, n_pts))
+        for j in range(d):
+            grad[:, j] = product(_unit(d, j)) * self.scale[j]
+        if order == 1:
+            return values, grad
+        hess = np.empty((n_out, d, d, n_pts))
+        for j in range(d):
+            for k in range(j, d):
+                hess[:, j, k] = product(_unit(d, j, k)) * (self.scale[j] * self.scale[k])
+                hess[:, k, j] = hess[:, j, k]
+        return values, grad, hess
 
     def _evaluate_flat(self, x: list[np.ndarray], order: int) -> tuple[np.ndarray, ...]:
         """Values (and derivatives up to ``order``) at d flat arrays of physical inputs.
@@ -525,6 +570,25 @@ def _khatri_rao(mats: list[np.ndarray], bufs: Sequence[np.ndarray], c: int) -> n
         np.multiply(acc[:, None, :], m[None, :, :], out=dest)
         acc = dest.reshape(size, c)
     return acc
+
+
+def _legendre_rows_one(z: float, n: int, order: int) -> np.ndarray:
+    """:func:`legendre_rows` for one point, by the same recurrences in scalar arithmetic."""
+    v = [1.0, z][:n]
+    for k in range(1, n - 1):
+        v.append(((2 * k + 1) * z * v[k] - k * v[k - 1]) / (k + 1))
+    out = [v]
+    if order >= 1:
+        d1 = [0.0, 1.0][:n]
+        for k in range(1, n - 1):
+            d1.append(d1[k - 1] + (2 * k + 1) * v[k])
+        out.append(d1)
+    if order >= 2:
+        d2 = [0.0, 0.0][:n]
+        for k in range(1, n - 1):
+            d2.append(d2[k - 1] + (2 * k + 1) * d1[k])
+        out.append(d2)
+    return np.array(out).reshape(order + 1, n, 1)
 
 
 def _unit(d: int, *axes: int) -> tuple[int, ...]:
