@@ -1,0 +1,243 @@
+"""``hvtfc simulate``: the thesis's trajectory scenarios, or one trajectory as a tool.
+
+Scenario mode (the ``simulate`` pipeline stage, cached in
+``<artifacts>/trajectories.h5``, figures in ``<artifacts>/figures/``)::
+
+    hvtfc simulate [--scenario verification|method-error|dispersion|all] [--samples N] [--json]
+
+Tool mode (one run, written to a table)::
+
+    hvtfc simulate --model zero-moment|full-state --aero METHOD --control FILE|EXPR
+                   --tf T [--start x,z,θ,α,v[,Q]] --output FILE
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from hvtfc.cli import app
+from hvtfc.cli.common import (
+    config,
+    console,
+    err_console,
+    info,
+    parse_list,
+    print_json,
+    progress_bar,
+    run_stage_cli,
+    state,
+    table,
+)
+from hvtfc.errors import DomainError, InputError
+
+SCENARIO_HELP = "verification, method-error, dispersion or all."
+
+
+def _fmt(v, spec="{:.4g}"):
+    return "—" if v is None else spec.format(v)
+
+
+def _scenarios(scenario: str, samples: int | None, json_out: bool):
+    from hvtfc.pipeline.stages_simulate import load_results
+    from hvtfc.report.thesis_tables import TABLE_3_6
+    from hvtfc.simulate import SCENARIOS
+
+    if scenario not in SCENARIOS:
+        raise InputError(f"--scenario {scenario!r} is unknown; allowed: {', '.join(SCENARIOS)}")
+    if samples is not None and samples < 1:
+        raise InputError(f"--samples {samples} must be at least 1")
+    cfg = config()
+    options = {"scenario": scenario}
+    if samples is not None:
+        options["samples"] = int(samples)
+    rr = run_stage_cli("simulate", options)
+    res = load_results(rr.artifact)
+    for note in res.notes:
+        info(f"note: {note}")
+    figures = Path(state().artifacts) / "figures"
+    if rr.cached:  # the stage draws its figures when it runs; redraw any deleted since
+        from hvtfc.report.figures_simulate import figure_names, write_figures
+
+        if not all((figures / n).exists() for n in figure_names(res)):
+            write_figures(res, figures, cfg.simulation.feedback_gain)
+    info(f"figures in {figures}")
+    method_rows = [
+        {k: r[k] for k in ("model", "method", "max_position_error_ft", "time_s")}
+        for r in res.method_rows
+    ]
+    if json_out:
+        if scenario == "method-error":
+            print_json(method_rows)
+        else:
+            print_json({
+                "method_error": method_rows,
+                "verification": res.verification_rows,
+                "dispersion": res.dispersion_summary,
+                "notes": res.notes,
+            })
+        return
+    if res.verification_rows:
+        cols = ["vehicle", "Q profile", "full-state run", "max error [ft]", "final error [ft]",
+                "reached [s]", "status"]
+        rows = [[r["vehicle"], r["profile"], r["run"], r["max_position_error_ft"],
+                 r["final_position_error_ft"], r["t_final_s"], r["status"]]
+                for r in res.verification_rows]
+        console.print(table(
+            "Table 2.4 runs: full-state replay of δe_trim vs the zero-moment run (panel method)",
+            cols, rows, "{:.4g}",
+        ))
+        for r in res.verification_rows:
+            if r["status"] != "completed":
+                console.print(f"  {r['vehicle']} {r['profile']} {r['run']}: {r['message']}")
+    if res.method_rows:
+        cols = ["model", "method", "max error [ft]", "thesis [ft]", "time [s]", "thesis [s]",
+                "status"]
+        rows = []
+        for r in res.method_rows:
+            th_err, th_time = TABLE_3_6.get((r["model"], r["method"]), (None, None))
+            rows.append([r["model"], r["method"], r["max_position_error_ft"], th_err,
+                         r["time_s"], th_time, r["status"]])
+        console.print(table(
+            "Table 3.6: maximum position error against the panel method and computation time",
+            cols, rows, "{:.4g}",
+        ))
+    if res.dispersion_summary:
+        d = res.dispersion_summary
+        cols = ["samples", "completed", "final x mean [ft]", "final x std [ft]",
+                "final z mean [ft]", "final z std [ft]", "max deviation [ft]", "time [s]"]
+        rows = [[d["samples"], d["completed"], d["final_x_mean_ft"], d["final_x_std_ft"],
+                 d["final_z_mean_ft"], d["final_z_std_ft"], d["max_deviation_ft"], d["time_s"]]]
+        console.print(table("Dispersion: zero-moment runs from dispersed starts (batch RK4)",
+                            cols, rows, "{:.5g}"))
+        if d.get("first_stop"):
+            console.print(f"  first stopped run: {d['first_stop']}")
+
+
+def _control(spec: str, hold: bool, model: str):
+    from hvtfc.io import read_columns
+    from hvtfc.simulate import TimeControl, control_from_columns, parse_expression
+
+    path = Path(spec)
+    if path.suffix.lower() in (".csv", ".h5", ".hdf5") or path.is_file():
+        return control_from_columns(read_columns(path), "hold" if hold else "linear", str(path))
+    unit = "rad" if model == "full-state" else "rad/s"
+    return TimeControl(parse_expression(spec), f"{spec} [{unit}]")
+
+
+def _tool(model, method, control, tf, start, output, vehicle, integrator, hold, json_out):
+    from hvtfc.dynamics import MODELS
+    from hvtfc.io import rows_to_json, write_table
+    from hvtfc.simulate import INTEGRATORS, aero_model, run_model, start_state
+
+    if model not in MODELS:
+        raise InputError(f"--model {model!r} is unknown; allowed: {', '.join(MODELS)}")
+    if model == "zero-moment" and method in ("lookup4", "tfc4"):
+        raise InputError(f"--aero {method} has no zero-moment (trimmed) model; "
+                         "use direct, lookup-mach or tfc")
+    if integrator not in INTEGRATORS:
+        raise InputError(f"--integrator {integrator!r} is unknown; allowed: {', '.join(INTEGRATORS)}")
+    if control is None:
+        raise InputError("--control is required with --model (a CSV/HDF5 file or an expression of t)")
+    if tf is None or not tf > 0:
+        raise InputError("--tf (final time, seconds, > 0) is required with --model")
+    if output is None and not json_out:
+        raise InputError("give --output FILE (.csv, .h5 or .json) or --json")
+    cfg = config()
+    if vehicle not in cfg.vehicle.s_cg:
+        raise InputError(f"--vehicle {vehicle!r} is unknown; allowed: {', '.join(cfg.vehicle.s_cg)}")
+    x0 = start_state(cfg, model)
+    if start is not None:
+        vals = parse_list(start, "start")
+        n = len(x0)
+        if len(vals) == 5 and n == 6:
+            vals = vals + [0.0]
+        if len(vals) == 6 and n == 5:
+            raise InputError("--start: the zero-moment model has 5 states (x,z,theta,alpha,v); "
+                             "Q is its control")
+        if len(vals) != n:
+            raise InputError(f"--start needs {n} values for the {model} model, got {len(vals)}")
+        x0 = vals
+    ctrl = _control(control, hold, model)
+    aero = aero_model(cfg, method, vehicle, state().artifacts)
+    with progress_bar(f"{model} ({method})") as update:
+        run = run_model(cfg, model, aero, ctrl, tf, x0=x0, integrator=integrator, progress=update)
+    if run.t.size == 0:
+        raise DomainError(f"{model} run: the start state is outside the domain ({run.message})")
+    rows = []
+    for i, t in enumerate(run.t):
+        row = {"t": float(t)}
+        row.update({name: float(run.states[i, j]) for j, name in enumerate(run.state_names)})
+        row.update({name: float(run.controls[i, j]) for j, name in enumerate(run.control_names)})
+        if model == "zero-moment":
+            row["elevon_trim"] = float(run.elevon[i])
+        row["t_max"] = float(run.t_max[i])
+        row["mach"] = float(run.mach[i])
+        rows.append(row)
+    units = {"t": "s", "elevon_trim": "rad", "t_max": "R", "mach": "1",
+             **dict(zip(run.state_names, run.state_units)),
+             **dict(zip(run.control_names, run.control_units))}
+    if output is not None:
+        write_table(rows, output, units)
+        info(f"wrote {len(rows)} nodes to {output} ({run.integrator}, {run.wall_time:.2f} s)")
+    if json_out:
+        import sys
+
+        sys.stdout.write(rows_to_json(rows) + "\n")
+    if not run.completed:
+        err_console.print(f"warning: {model} run {run.message}", markup=False, highlight=False)
+
+
+Opt = typer.Option
+
+
+@app.command()
+def simulate(
+    scenario: Annotated[str, Opt(help=SCENARIO_HELP)] = "all",
+    samples: Annotated[
+        int | None, Opt(help="Dispersion sample count [default: the config's].")
+    ] = None,
+    json_out: Annotated[bool, Opt("--json", help="Print results as JSON on stdout.")] = False,
+    model: Annotated[
+        str | None, Opt(help="Tool mode: zero-moment or full-state (one run).")
+    ] = None,
+    aero: Annotated[
+        str, Opt(help="Tool mode: direct, lookup4, lookup-mach, tfc or tfc4.")
+    ] = "direct",
+    control: Annotated[str | None, Opt(
+        help="Tool mode: CSV/HDF5 with columns t and the control, or an expression of t "
+        "such as '0.01*cos(pi*t/30)' (δe [rad] for full-state, Q [rad/s] for zero-moment)."
+    )] = None,
+    tf: Annotated[float | None, Opt(help="Tool mode: final time [s].")] = None,
+    start: Annotated[str | None, Opt(
+        help="Tool mode: start state x,z,theta,alpha,v[,Q] [ft, ft, rad, rad, ft/s, rad/s] "
+        "[default: simulation.start]."
+    )] = None,
+    output: Annotated[
+        Path | None, Opt("--output", "-o", help="Tool mode: .csv, .h5 or .json file.")
+    ] = None,
+    vehicle: Annotated[str, Opt(help="Tool mode: centre-of-mass variant.")] = "stable",
+    integrator: Annotated[
+        str, Opt(help="Tool mode: rk4 (fixed step) or RK45, DOP853, RK23 (adaptive).")
+    ] = "rk4",
+    hold: Annotated[bool, Opt(
+        "--hold", help="Tool mode: hold tabulated controls over each interval (OCP "
+        "convention) instead of interpolating linearly."
+    )] = False,
+):
+    """Simulate trajectories: the thesis's scenarios (Tables 2.4, 3.5, 3.6) or one run.
+
+    Without --model: runs the 'simulate' stage (cached in trajectories.h5) and prints the
+    tables beside the thesis's; with --model: flies one trajectory and writes it to --output.
+    A run that leaves a model's domain (alpha limit, Mach range, untrimmable) stops there and
+    keeps what it computed.
+    """
+    if model is not None:
+        _tool(model, aero, control, tf, start, output, vehicle, integrator, hold, json_out)
+        return
+    for name, val in (("--control", control), ("--tf", tf), ("--start", start), ("--output", output)):
+        if val is not None:
+            raise InputError(f"{name} belongs to tool mode: give --model too")
+    _scenarios(scenario, samples, json_out)

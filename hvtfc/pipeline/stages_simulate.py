@@ -1,0 +1,160 @@
+"""The ``simulate`` stage: the thesis's trajectories into ``trajectories.h5``.
+
+Options (part of the stage key): ``scenario`` (``verification``,
+``method-error``, ``dispersion`` or ``all``, default ``all``) and ``samples``
+(dispersion count, default the config's).
+
+Inputs: the surrogate stages ``fit-xi`` and ``build-lookup`` (their module is
+imported first so that they are registered; if it does not exist the stage
+declares no inputs). The method-error runs load the surrogates through
+``hvtfc.surrogates.models.load_aero`` from the artifacts folder; a method
+whose artifacts cannot be loaded is skipped with a note in
+``meta["notes"]``. Figures go to ``<artifacts>/figures/``.
+
+Layout: one group per run, ``verification/<vehicle>/<profile>/<run>/`` and
+``method_error/<model>/<method>/``, each with ``t`` [s], ``states`` (units
+listed per column), ``controls``, ``elevon`` [rad], ``t_max`` [R] and
+``mach`` [1]; ``dispersion/`` holds the batch (``states`` is
+``(samples, nodes, 5)``, NaN after a run stopped, ``last`` its last node
+index). ``meta`` carries the tables (``verification_rows``,
+``method_rows``, ``dispersion_summary``), each run's status and message.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from hvtfc.pipeline.stage import REGISTRY, Stage, StageOutput, register
+
+try:  # register fit-xi and build-lookup first, so this stage can declare them
+    from hvtfc.pipeline import stages_surrogates  # noqa: F401
+except ModuleNotFoundError as _exc:  # pragma: no cover - surrogates not installed
+    if _exc.name != "hvtfc.pipeline.stages_surrogates":
+        raise
+from hvtfc.simulate import (
+    ScenarioResults,
+    Trajectory,
+    TrajectoryBatch,
+    run_scenarios,
+    trajectory_datasets,
+)
+
+#: surrogate stages this stage reads, if they exist when it is registered
+SURROGATE_STAGES = tuple(n for n in ("fit-xi", "build-lookup") if n in REGISTRY)
+
+#: the surrogates' own settings reach the key through their artifacts' keys (the inputs)
+SECTIONS = ("constants", "atmosphere", "vehicle", "domains", "simulation")
+
+
+def _simulate(cfg, inputs, options, progress, artifacts=None) -> StageOutput:
+    res = run_scenarios(
+        cfg,
+        scenario=options.get("scenario", "all"),
+        samples=options.get("samples"),
+        artifacts_dir=artifacts,
+        progress=progress,
+    )
+    if artifacts is not None:
+        from pathlib import Path
+
+        from hvtfc.report.figures_simulate import write_figures
+
+        write_figures(res, Path(artifacts) / "figures", cfg.simulation.feedback_gain)
+    data, units, runs_meta = {}, {}, {}
+
+    def add(prefix: str, run: Trajectory):
+        d, u, m = trajectory_datasets(prefix, run)
+        data.update(d)
+        units.update(u)
+        runs_meta[prefix] = m
+
+    for key, run in res.verification.items():
+        add(f"verification/{key}", run)
+    for key, run in res.method_runs.items():
+        add(f"method_error/{key}", run)
+    if res.dispersion is not None:
+        b = res.dispersion
+        data.update({
+            "dispersion/t": b.t, "dispersion/states": b.states, "dispersion/controls": b.controls,
+            "dispersion/elevon": b.elevon, "dispersion/t_max": b.t_max, "dispersion/mach": b.mach,
+            "dispersion/last": b.last.astype(np.int64),
+            "dispersion/completed": b.completed.astype(np.int8),
+        })
+        units.update({
+            "dispersion/t": "s", "dispersion/states": ",".join(b.state_units),
+            "dispersion/controls": ",".join(b.control_units), "dispersion/elevon": "rad",
+            "dispersion/t_max": "R", "dispersion/mach": "1", "dispersion/last": "1",
+            "dispersion/completed": "1",
+        })
+        runs_meta["dispersion"] = {
+            "model": b.model, "method": b.method, "integrator": b.integrator,
+            "wall_time_s": b.wall_time, "state_names": list(b.state_names),
+            "control_names": list(b.control_names), "label": b.label,
+            "messages": [m for m, s in zip(b.messages, b.status) if s != "completed"][:20],
+        }
+    meta = {
+        "scenario": options.get("scenario", "all"),
+        "runs": runs_meta,
+        "verification_rows": res.verification_rows,
+        "method_rows": res.method_rows,
+        "dispersion_summary": res.dispersion_summary,
+        "notes": res.notes,
+    }
+    return StageOutput(data=data, units=units, meta=meta)
+
+
+def load_results(artifact) -> ScenarioResults:
+    """The :class:`~hvtfc.simulate.ScenarioResults` stored in a ``simulate`` artifact."""
+    meta = artifact.meta
+    runs = meta.get("runs", {})
+
+    def traj(prefix: str) -> Trajectory:
+        m = runs[prefix]
+        g = artifact.group(prefix)
+        return Trajectory(
+            t=g["t"], states=g["states"], controls=g["controls"], elevon=g["elevon"],
+            t_max=g["t_max"], mach=g["mach"], model=m["model"], method=m["method"],
+            integrator=m["integrator"], status=m["status"], message=m["message"],
+            wall_time=float(m["wall_time_s"]), state_names=tuple(m["state_names"]),
+            state_units=tuple(artifact.units[f"{prefix}/states"].split(",")),
+            control_names=tuple(m["control_names"]),
+            control_units=tuple(artifact.units[f"{prefix}/controls"].split(",")),
+            label=m.get("label", ""),
+        )
+
+    ver = {p[len("verification/"):]: traj(p) for p in runs if p.startswith("verification/")}
+    met = {p[len("method_error/"):]: traj(p) for p in runs if p.startswith("method_error/")}
+    batch = None
+    if "dispersion" in runs:
+        g = artifact.group("dispersion")
+        m = runs["dispersion"]
+        completed = g["completed"].astype(bool)
+        batch = TrajectoryBatch(
+            t=g["t"], states=g["states"], controls=g["controls"], elevon=g["elevon"],
+            t_max=g["t_max"], mach=g["mach"], last=g["last"],
+            status=np.where(completed, "completed", "stopped"),
+            messages=["" for _ in completed], model=m["model"], method=m["method"],
+            integrator=m["integrator"], wall_time=float(m["wall_time_s"]),
+            state_names=tuple(m["state_names"]),
+            state_units=tuple(artifact.units["dispersion/states"].split(",")),
+            control_names=tuple(m["control_names"]),
+            control_units=tuple(artifact.units["dispersion/controls"].split(",")),
+            label=m.get("label", ""),
+        )
+    return ScenarioResults(
+        verification=ver, verification_rows=meta.get("verification_rows", []),
+        method_runs=met, method_rows=meta.get("method_rows", []), dispersion=batch,
+        dispersion_summary=meta.get("dispersion_summary", {}), notes=meta.get("notes", []),
+    )
+
+
+SIMULATE = register(
+    Stage(
+        name="simulate",
+        filename="trajectories.h5",
+        sections=SECTIONS,
+        inputs=SURROGATE_STAGES,
+        func=_simulate,
+        description="Trajectories: zero-moment verification, method error, dispersions",
+    )
+)
