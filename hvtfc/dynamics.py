@@ -189,41 +189,48 @@ class Dynamics:
         }
 
     def violations(self, x, u) -> tuple[np.ndarray, list[str]]:
-        """Rows of ``(x, u)`` outside :attr:`limits`: (mask ``(B,)``, one reason per bad row)."""
+        """Rows of ``(x, u)`` outside :attr:`limits`: (mask ``(B,)``, one reason per bad row).
+
+        Checked in order: α, altitude, velocity (positive, and its range when
+        set), the elevon (full state), then the Mach number of the rows that
+        passed (when the limits have a Mach range).
+        """
         x2, u2, _ = self._as_batch(x, u)
         b = x2.shape[0]
         bad = np.zeros(b, dtype=bool)
-        reasons = [""] * b
         lim = self.limits
         if lim is None:
             return bad, []
-
-        def mark(values, rng, label, unit, mask=None):
-            lo, hi = rng
-            out = ~((values >= lo) & (values <= hi))
-            if mask is not None:
-                out &= mask
-            for i in np.flatnonzero(out & ~bad):
-                reasons[i] = f"{label} = {values[i]:.6g}{unit} outside [{lo:g}, {hi:g}]{unit}"
-            bad[:] |= out
-
-        mark(x2[:, IALPHA], lim.alpha, "alpha", " rad")
-        mark(x2[:, IZ], lim.altitude, "altitude", " ft")
+        checks = [
+            (x2[:, IALPHA], lim.alpha, "alpha", " rad"),
+            (x2[:, IZ], lim.altitude, "altitude", " ft"),
+            (x2[:, IV], (np.finfo(float).tiny, np.inf), "velocity", " ft/s"),
+        ]
         if lim.velocity is not None:
-            mark(x2[:, IV], lim.velocity, "velocity", " ft/s")
+            checks.append((x2[:, IV], lim.velocity, "velocity", " ft/s"))
         if lim.elevon is not None and self.control_names == ("elevon",):
-            mark(u2[:, 0], lim.elevon, "elevon", " rad")
-        if lim.mach is not None:
+            checks.append((u2[:, 0], lim.elevon, "elevon", " rad"))
+        masks = [~((vals >= lo) & (vals <= hi)) for vals, (lo, hi), _, _ in checks]
+        for m in masks:
+            bad |= m
+        if lim.mach is not None and not bad.all():
             ok = ~bad
-            mach = np.full(b, np.nan)
-            if ok.any():
-                atm = self.aero.atmosphere
-                _, phi = atm.ratios(x2[ok, IZ])
-                mach[ok] = x2[ok, IV] / (atm.a_sl * np.sqrt(phi))
-            mark(np.where(ok, mach, lim.mach[0]), lim.mach, "Mach", "", mask=ok)
-        if (x2[:, IV] <= 0).any():
-            mark(x2[:, IV], (np.finfo(float).tiny, np.inf), "velocity", " ft/s")
-        return bad, [reasons[i] for i in np.flatnonzero(bad)]
+            mach = np.full(b, 0.5 * (lim.mach[0] + lim.mach[1]))
+            atm = self.aero.atmosphere
+            _, phi = atm.ratios(x2[ok, IZ])
+            mach[ok] = x2[ok, IV] / (atm.a_sl * np.sqrt(phi))
+            checks.append((mach, lim.mach, "Mach", ""))
+            masks.append(~((mach >= lim.mach[0]) & (mach <= lim.mach[1])))
+            bad |= masks[-1]
+        if not bad.any():
+            return bad, []
+        reasons = {}
+        for (vals, (lo, hi), label, unit), m in zip(checks, masks):
+            for i in np.flatnonzero(m):
+                reasons.setdefault(
+                    int(i), f"{label} = {vals[i]:.6g}{unit} outside [{lo:g}, {hi:g}]{unit}"
+                )
+        return bad, [reasons[int(i)] for i in np.flatnonzero(bad)]
 
     def check(self, x, u) -> None:
         """Raise DomainError naming the first row of ``(x, u)`` outside :attr:`limits`."""
