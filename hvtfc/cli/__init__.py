@@ -50,7 +50,7 @@ def _global(
 # Command modules register themselves on import.
 from hvtfc.cli import aero_cmd  # noqa: E402,F401
 
-for _mod in ("surrogates_cmd", "simulate_cmd", "ocp_cmd", "carleman_cmd", "pipeline_cmd"):
+for _mod in ("surrogates_cmd", "simulate_cmd", "ocp_cmd", "carleman_cmd", "report_cmd", "pipeline_cmd"):
     try:
         __import__(f"hvtfc.cli.{_mod}")
     except ModuleNotFoundError as _exc:  # a command module not written yet
