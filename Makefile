@@ -8,6 +8,11 @@ STAMP  := $(VENV)/.installed
 ART    ?= artifacts
 HVTFC  := $(BIN)/hvtfc
 
+# The numerical kernels are small matrices: one BLAS thread per process is
+# faster and far steadier on a shared 2-core machine (override from the shell).
+export OPENBLAS_NUM_THREADS ?= 1
+export OMP_NUM_THREADS ?= 1
+
 .PHONY: venv test smoke reproduce bench clean lint
 
 venv: $(STAMP)

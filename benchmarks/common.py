@@ -49,3 +49,13 @@ def test_conditions(cfg):
 
     ts = test_set(cfg)
     return ts["altitude"], ts["velocity"], ts["alpha"], ts["elevon"]
+
+
+def ensure_stages(cfg, artifacts, *names):
+    """Make sure the named stages' artifacts exist (cached runs cost nothing); returns the folder."""
+    from hvtfc.pipeline.stage import run_stage
+
+    art = Path(artifacts or ROOT / "artifacts")
+    for name in names:
+        run_stage(name, cfg, art)
+    return art
