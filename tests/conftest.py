@@ -55,3 +55,14 @@ def run_cli(capsys, monkeypatch):
         return code, out, err
 
     return run
+
+
+@pytest.fixture(scope="session")
+def default_artifacts(cfg, tmp_path_factory):
+    """The default config's surrogate artifacts (meshes, TFC fits, lookup tables), built once."""
+    from hvtfc.pipeline.stage import run_stage
+
+    art = tmp_path_factory.mktemp("default_artifacts")
+    for stage in ("build-mesh", "fit-xi", "build-lookup"):
+        run_stage(stage, cfg, art)
+    return art

@@ -12,17 +12,13 @@ from scipy.optimize import minimize
 
 from hvtfc.dynamics import IALPHA, IX, IZ
 from hvtfc.ocp.problems import build_ocp, ocp_cost, solve_ocp, zone_masks
-from hvtfc.pipeline.stage import run_stage
 from hvtfc.pipeline.stages_ocp import refly
 from hvtfc.surrogates.models import load_aero
 
 
 @pytest.fixture(scope="session")
-def tfc_aero(cfg, tmp_path_factory):
-    art = tmp_path_factory.mktemp("ocp_artifacts")
-    run_stage("build-mesh", cfg, art)
-    run_stage("fit-xi", cfg, art)
-    return load_aero("tfc", cfg, art, outside="extrapolate")
+def tfc_aero(cfg, default_artifacts):
+    return load_aero("tfc", cfg, default_artifacts, outside="extrapolate")
 
 
 @pytest.fixture(scope="session")

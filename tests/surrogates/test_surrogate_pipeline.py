@@ -1,0 +1,113 @@
+"""The surrogate stages on the default config: accuracy against the thesis's Table 3.4.
+
+The bars to beat are the thesis's own numbers (mean absolute errors on the
+10,000-condition test set, lbf/ft and ft·lbf/ft).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from hvtfc.aero import DirectAero
+from hvtfc.physics.panel import panel_method
+from hvtfc.pipeline.stage import load_input, run_stage
+from hvtfc.pipeline.store import read_artifact
+from hvtfc.surrogates import meshes
+from hvtfc.surrogates.lookup import LookupTable
+from hvtfc.surrogates.models import load_aero
+from hvtfc.surrogates.tfc import TFCSurrogate
+
+
+@pytest.fixture(scope="module")
+def comparison(cfg, default_artifacts):
+    return run_stage("compare", cfg, default_artifacts).artifact.meta
+
+
+def _row(meta, method):
+    return next(r for r in meta["table_3_4"] if r["method"] == method)
+
+
+@pytest.mark.parametrize(
+    "method, lift, drag, moment",
+    [("tfc", 8.8, 9.0, 271.0), ("lookup-mach", 35.7, 65.5, 675.0), ("lookup4", 225.5, 115.0, 2480.0)],
+)
+def test_beats_the_thesis_table_3_4(comparison, method, lift, drag, moment):
+    r = _row(comparison, method)
+    assert r["lift_mae"] <= lift
+    assert r["drag_mae"] <= drag
+    assert r["moment_mae"] <= moment
+
+
+def test_table_3_3_errors_fall_with_basis(comparison):
+    errs = [r["lift_mae"] for r in comparison["table_3_3"]]
+    assert len(errs) == 10
+    assert all(b < a for a, b in zip(errs, errs[1:]))
+    assert [r["manifolds"] for r in comparison["table_3_3"]] == [n**3 for n in range(1, 11)]
+    assert [r["bytes"] for r in comparison["table_3_3"]] == [8 * n**3 for n in range(1, 11)]
+
+
+def test_separate_forward_panel_fits_keep_the_kink(comparison):
+    t = comparison["temperature"]
+    assert t["kink_separate_max_R"] < 0.1 < t["kink_smooth_max_R"]
+    assert t["separate_mae_R"] < t["smooth_mae_R"]
+
+
+def test_lookup_reproduces_panel_at_nodes(cfg, default_artifacts, vehicle):
+    lk = load_input(default_artifacts, "build-lookup")
+    table = LookupTable.from_arrays(lk.group("mach"))
+    m, a, e = (ax[[0, 7, 29]] for ax in table.axes)
+    mm, aa, ee = np.meshgrid(m, a, e, indexing="ij")
+    ref = panel_method(vehicle, mm, aa, ee, cfg.constants.p_sl, cfg.constants.t_sl)
+    got = table.evaluate(mm, aa, ee)
+    np.testing.assert_allclose(got[0], ref.lift, rtol=1e-12)
+    np.testing.assert_allclose(got[2], ref.moment, rtol=1e-12, atol=1e-6)
+
+
+def test_trim_surrogate_zeroes_the_direct_moment(cfg, default_artifacts, vehicle):
+    xi = load_input(default_artifacts, "fit-xi")
+    trim_tfc = TFCSurrogate.from_arrays(xi.group("trim"))
+    rng = np.random.default_rng(5)
+    m = rng.uniform(*cfg.domains.mach, 400)
+    a = rng.uniform(*cfg.domains.trim_alpha, 400)
+    de = trim_tfc.evaluate(m, a)[trim_tfc.output_names.index("elevon_trim")]
+    r = panel_method(vehicle, m, a, de, cfg.constants.p_sl, cfg.constants.t_sl)
+    # the moment left is the moment slope times the fit's own elevon error
+    h = 1e-6
+    slope = (panel_method(vehicle, m, a, de + h, cfg.constants.p_sl, cfg.constants.t_sl).moment - r.moment) / h
+    resid = xi.meta["trim"]["residual_max"]["elevon_trim"]
+    assert np.all(np.abs(r.moment) <= 3 * np.abs(slope) * max(resid, 1e-9) + 1e-3)
+
+
+def test_analytic_jacobian_of_the_tfc_model_matches_differences(cfg, default_artifacts):
+    tfc = load_aero("tfc", cfg, default_artifacts)
+    z, v, a = np.array([40000.0, 70000.0]), np.array([4500.0, 6000.0]), np.array([0.02, 0.1])
+    r = tfc.trimmed(z, v, a, derivatives=True)
+    steps = (1.0, 0.01, 1e-6)
+    for j, h in enumerate(steps):
+        up, dn = [z.copy(), v.copy(), a.copy()], [z.copy(), v.copy(), a.copy()]
+        up[j] += h
+        dn[j] -= h
+        for name in ("lift", "drag", "elevon"):
+            fd = (tfc.trimmed(*up)[name] - tfc.trimmed(*dn)[name]) / (2 * h)
+            np.testing.assert_allclose(r.jac[name][j], fd, rtol=1e-5, atol=1e-9)
+
+
+def test_surrogate_methods_agree_with_direct(cfg, default_artifacts):
+    direct = DirectAero(load_aero("tfc", cfg, default_artifacts).vehicle,
+                        load_aero("tfc", cfg, default_artifacts).atmosphere)
+    ref = direct.full(50000.0, 5000.0, 0.05, 0.1)["lift"]
+    for method in ("tfc", "tfc4", "lookup4", "lookup-mach"):
+        got = load_aero(method, cfg, default_artifacts).full(50000.0, 5000.0, 0.05, 0.1)["lift"]
+        assert got == pytest.approx(ref, rel=0.02), method
+
+
+def test_mesh_artifact_units_and_round_trip(default_artifacts, cfg):
+    a = read_artifact(default_artifacts / "mesh.h5", stage="build-mesh")
+    assert a.units["full/lift"] == "lbf/ft" and a.units["four/axes/altitude"] == "ft"
+    axes, vals = meshes.unflatten(a, "full")
+    assert [len(x) for x in axes] == [cfg.mesh.full_state] * 3
+    xi = read_artifact(default_artifacts / "xi.h5", stage="fit-xi")
+    s = TFCSurrogate.from_arrays(xi.group("full"))
+    s2 = TFCSurrogate.from_arrays(s.to_arrays())
+    assert np.array_equal(s.xi, s2.xi) and s.basis == (6, 6, 6)
