@@ -76,8 +76,10 @@ class AeroModel:
     """
 
     name = "abstract"
-    #: relative central-difference steps per input (altitude, velocity, alpha, elevon)
-    fd_steps = (1e-2, 1e-3, 1e-6, 1e-6)
+    #: central-difference steps per input: altitude [ft], velocity [ft/s], alpha, elevon [rad].
+    #: Small against the model's scales (the 20,000 ft scale height, the Mach
+    #: range), large against the trim solve's 1e-13 rad tolerance.
+    fd_steps = (1.0, 0.01, 1e-6, 1e-6)
 
     def __init__(self, vehicle: Vehicle, atmosphere: Atmosphere):
         self.vehicle = vehicle
@@ -126,13 +128,9 @@ class AeroModel:
         axis and evaluated together, so the panel method runs once.
         """
         d = len(inputs)
-        shape = inputs[0].shape
-        steps = []
+        steps = self.fd_steps[:d]
         stacked = [np.repeat(x[None], 2 * d, axis=0) for x in inputs]
-        for j in range(d):
-            scale = np.maximum(np.abs(inputs[j]), 1.0) if j < 2 else np.ones(shape)
-            h = self.fd_steps[j] * scale if j < 2 else np.full(shape, self.fd_steps[j])
-            steps.append(h)
+        for j, h in enumerate(steps):
             stacked[j][2 * j] += h
             stacked[j][2 * j + 1] -= h
         out = func(*stacked)

@@ -119,6 +119,7 @@ class SimulationCfg:
     atol: float = rng(1e-14, 1e3)
     max_step: float = rng(1e-6, 1e4)
     rk4_dt: float = rng(1e-6, 10.0)
+    zero_moment_dt: float = rng(1e-6, 100.0)
     feedback_gain: float = rng(-1e3, 1e3)
     start: tuple[float, ...] = rng(-1e9, 1e9, length=6)
     zero_moment_tf: float = rng(0.0, 1e5)

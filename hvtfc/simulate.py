@@ -829,14 +829,13 @@ def model_dt(cfg, model: str) -> float:
     """The RK4 step [s] of a model's runs.
 
     Full state: ``simulation.rk4_dt``. Zero moment: ``simulation.zero_moment_dt``
-    when the config has it, else ``simulation.max_step`` (the zero-moment
-    dynamics has no short-period mode; RK4 at 0.5 s is within 0.01 ft of a
-    converged solution over the 120 s runs, at a fraction of the cost).
+    (the zero-moment dynamics has no short-period mode; RK4 at 0.5 s is within
+    0.01 ft of a converged solution over the 120 s runs, at a fraction of the cost).
     """
     s = cfg.simulation
     if model == "full-state":
         return float(s.rk4_dt)
-    return float(getattr(s, "zero_moment_dt", s.max_step))
+    return float(s.zero_moment_dt)
 
 
 def start_state(cfg, model: str) -> np.ndarray:
