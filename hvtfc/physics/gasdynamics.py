@@ -17,7 +17,7 @@ import math
 import numpy as np
 
 from hvtfc._checks import _where, as_finite_array
-from hvtfc.errors import DomainError
+from hvtfc.errors import DomainError, InputError
 
 #: Turns smaller than this [rad] are treated as no turn at all.
 NO_TURN = 1e-13
@@ -116,15 +116,26 @@ def oblique_shock(mach, theta, gamma: float = 1.4, check: bool = True) -> dict[s
     ``t_ratio`` (T₂/T₁).
 
     Raises:
-        DomainError: a subsonic stream, or θ above θ_max(M) (detached shock).
+        InputError: a non-finite Mach number or deflection.
+        DomainError: a subsonic stream, θ < 0 (an expansion), or θ above
+            θ_max(M) (detached shock).
     """
     if check:
         mach = as_finite_array(mach, "mach")
         theta = as_finite_array(theta, "theta")
         mach, theta = np.broadcast_arrays(mach, theta)
         _check_supersonic(mach)
+        neg = theta < 0.0
+        if np.any(neg):
+            raise DomainError(
+                f"deflection {theta[neg].flat[0]:.6g} rad{_where(neg)} is negative: an oblique "
+                "shock needs θ ≥ 0 (use expansion, or turn, for θ < 0)"
+            )
     m2 = mach * mach
     x, detached = _weak_sin2beta(m2, theta, gamma)
+    # the cubic sees only sin²θ: θ and π − θ look alike, so a deflection past π/2
+    # (always beyond θ_max) must be flagged here
+    detached = detached | (theta > 0.5 * np.pi)
     if np.any(detached):
         # rounding can flag nearly merged roots at tiny θ: confirm with θ_max
         tmax = theta_max(mach, gamma)
@@ -163,8 +174,20 @@ def prandtl_meyer(mach, gamma: float = 1.4) -> np.ndarray:
 
 
 def inverse_prandtl_meyer(nu, gamma: float = 1.4) -> np.ndarray:
-    """Mach number with Prandtl-Meyer angle ``nu`` [rad]; ∞ at or past ν_max."""
+    """Mach number with Prandtl-Meyer angle ``nu`` [rad]; ∞ at or past ν_max.
+
+    Raises:
+        InputError: ``nu`` is NaN.
+        DomainError: ``nu`` < 0 (no Mach number has a negative Prandtl-Meyer angle).
+    """
     nu = np.asarray(nu, dtype=float)
+    if np.isnan(nu).any() or (nu < 0.0).any():
+        nan = np.isnan(nu)
+        if nan.any():
+            raise InputError(f"nu must not be NaN{_where(nan)}")
+        neg = nu < 0.0
+        raise DomainError(f"nu = {nu[neg].flat[0]:g} rad{_where(neg)} is negative; a Prandtl-Meyer "
+                          "angle is at least 0")
     numax = nu_max(gamma)
     vacuum = nu >= numax
     nu_c = np.clip(nu, 0.0, numax * (1 - 1e-15))
@@ -186,13 +209,20 @@ def isentropic_t_ratio(mach, gamma: float = 1.4) -> np.ndarray:
     return 1.0 + (gamma - 1.0) / 2.0 * np.asarray(mach, dtype=float) ** 2
 
 
-def expansion(mach, theta, gamma: float = 1.4) -> dict[str, np.ndarray]:
+def expansion(mach, theta, gamma: float = 1.4, check: bool = True) -> dict[str, np.ndarray]:
     """Prandtl-Meyer expansion of a stream by |theta| [rad].
 
     Returns ``mach2``, ``p_ratio`` and ``t_ratio``; a stream whose ν reaches
     ν_max has expanded to vacuum: ``mach2`` = ∞ and both ratios 0.
+
+    Raises:
+        InputError: a non-finite deflection.
+        DomainError: a subsonic (or NaN) Mach number.
     """
     mach = np.asarray(mach, dtype=float)
+    if check:
+        theta = as_finite_array(theta, "theta")
+        _check_supersonic(mach)
     nu2 = prandtl_meyer(mach, gamma) + np.abs(theta)
     mach2 = inverse_prandtl_meyer(nu2, gamma)
     vacuum = np.isinf(mach2)
@@ -213,6 +243,7 @@ def turn(mach, pressure, temperature, theta, gamma: float = 1.4):
     tuple (M₂, P₂, T₂).
 
     Raises:
+        InputError: a non-finite pressure, temperature or deflection.
         DomainError: a subsonic stream or a detached shock.
     """
     mach, pressure, temperature, theta = np.broadcast_arrays(
@@ -221,9 +252,13 @@ def turn(mach, pressure, temperature, theta, gamma: float = 1.4):
     )
     if mach.size == 1:  # one condition (a trajectory node): scalar arithmetic
         shape = mach.shape
-        out = _turn_one(float(mach.flat[0]), float(pressure.flat[0]), float(temperature.flat[0]),
-                        float(theta.flat[0]), gamma)
+        p, t, th = float(pressure.flat[0]), float(temperature.flat[0]), float(theta.flat[0])
+        if not (math.isfinite(p) and math.isfinite(t) and math.isfinite(th)):
+            _check_finite(pressure, temperature, theta)
+        out = _turn_one(float(mach.flat[0]), p, t, th, gamma)
         return tuple(np.full(shape, v) for v in out)
+    if not (np.isfinite(pressure).all() and np.isfinite(temperature).all() and np.isfinite(theta).all()):
+        _check_finite(pressure, temperature, theta)
     vac = np.isinf(mach)
     _check_supersonic(np.where(vac, 2.0, mach))
     m_out = mach.copy()
@@ -237,13 +272,19 @@ def turn(mach, pressure, temperature, theta, gamma: float = 1.4):
         t_out[comp] = temperature[comp] * s["t_ratio"]
     exp = (theta < -NO_TURN) & ~vac
     if np.any(exp):
-        e = expansion(mach[exp], theta[exp], gamma)
+        e = expansion(mach[exp], theta[exp], gamma, check=False)
         m_out[exp] = e["mach2"]
         p_out[exp] = pressure[exp] * e["p_ratio"]
         t_out[exp] = temperature[exp] * e["t_ratio"]
     p_out[vac] = 0.0
     t_out[vac] = 0.0
     return m_out, p_out, t_out
+
+
+def _check_finite(pressure, temperature, theta) -> None:
+    """Raise InputError naming the first non-finite stream value (a NaN turn is no turn at all)."""
+    for value, name in ((pressure, "pressure"), (temperature, "temperature"), (theta, "theta")):
+        as_finite_array(value, name)
 
 
 def _turn_one(m: float, p: float, t: float, theta: float, gamma: float) -> tuple[float, float, float]:
@@ -268,7 +309,10 @@ def _turn_one(m: float, p: float, t: float, theta: float, gamma: float) -> tuple
         d = -(1.0 - s) * inv * inv
         pp = c - b * b / 3.0
         q = 2.0 * b**3 / 27.0 - b * c / 3.0 + d
-        if 4.0 * pp**3 + 27.0 * q * q > 0.0 and theta > float(theta_max(m, g)):
+        # past π/2 (always beyond θ_max) the cubic, which sees only sin²θ, cannot tell
+        if theta > 0.5 * math.pi or (
+            4.0 * pp**3 + 27.0 * q * q > 0.0 and theta > float(theta_max(m, g))
+        ):
             oblique_shock(np.array([m]), np.array([theta]), g)  # raises the detached-shock error
         r = math.sqrt(max(-pp / 3.0, 1e-300))
         arg = min(1.0, max(-1.0, -q / (2.0 * r**3)))
