@@ -121,24 +121,39 @@ class AeroModel:
         return self._trimmed(z, v, a, derivatives)
 
     # -- shared numerical differentiation -------------------------------------
+    def _fd_bounds(self) -> list[tuple[float, float]]:
+        """Per input (altitude, velocity, alpha, elevon) the interval the differences stay in."""
+        atm = self.atmosphere
+        return [(atm.z_min_ft, atm.z_max_ft)] + [(-np.inf, np.inf)] * 3
+
     def _fd_jacobian(self, func, inputs: list[np.ndarray], names) -> dict[str, np.ndarray]:
         """Central differences of ``func(*inputs) -> dict`` for all points in one call.
 
         All 2·d perturbed copies of the inputs are stacked on a new leading
-        axis and evaluated together, so the panel method runs once.
+        axis and evaluated together, so the panel method runs once. At the
+        ends of :meth:`_fd_bounds` (sea level, the top of the atmosphere) the
+        difference is one-sided instead of stepping outside the domain.
         """
         d = len(inputs)
-        steps = self.fd_steps[:d]
         stacked = [np.repeat(x[None], 2 * d, axis=0) for x in inputs]
-        for j, h in enumerate(steps):
-            stacked[j][2 * j] += h
-            stacked[j][2 * j + 1] -= h
+        widths = []
+        for j, (h, (lo, hi)) in enumerate(zip(self.fd_steps[:d], self._fd_bounds()[:d])):
+            if lo == -np.inf and hi == np.inf:
+                stacked[j][2 * j] += h
+                stacked[j][2 * j + 1] -= h
+                widths.append(2 * h)
+                continue
+            up = np.minimum(inputs[j] + h, hi)
+            dn = np.maximum(inputs[j] - h, lo)
+            stacked[j][2 * j] = up
+            stacked[j][2 * j + 1] = dn
+            widths.append(up - dn)
         out = func(*stacked)
         jac = {}
         for name in names:
             vals = out[name]
             jac[name] = np.stack(
-                [(vals[2 * j] - vals[2 * j + 1]) / (2 * steps[j]) for j in range(d)]
+                [(vals[2 * j] - vals[2 * j + 1]) / widths[j] for j in range(d)]
             )
         return jac
 
