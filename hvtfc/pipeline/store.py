@@ -14,7 +14,9 @@ package versions and the git commit when there is one.
 
 Writes go to a temporary file in the destination folder, are flushed and
 fsynced, then moved over the destination with ``os.replace``: a process
-killed mid-write leaves the previous artifact untouched.
+killed mid-write leaves the previous artifact untouched. Its temporary file
+(``.<name>.<random>.tmp``, never read by anything) is removed by the next
+write of the same artifact from a later process (see :func:`remove_stale_temporaries`).
 """
 
 from __future__ import annotations
@@ -25,6 +27,7 @@ import json
 import os
 import subprocess
 import tempfile
+import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -35,6 +38,10 @@ from hvtfc import __version__
 from hvtfc.errors import ArtifactError
 
 FORMAT = "hvtfc-artifact-1"
+
+#: When this process loaded the store: temporary files last modified before it
+#: cannot belong to a write of this process.
+_LOADED = time.time()
 
 
 @dataclass(frozen=True)
@@ -130,6 +137,29 @@ def _storable(value) -> np.ndarray:
     return arr
 
 
+def remove_stale_temporaries(path: str | Path) -> list[Path]:
+    """Delete the temporary files left by killed writes of the artifact ``path``.
+
+    Only files named like this artifact's temporaries (``.<name>.*.tmp`` beside it)
+    and last modified before this process loaded the store are removed; one
+    modified since (a write in progress, here or in another process) is never
+    touched. Returns the files removed.
+    """
+    path = Path(path)
+    prefix = f".{path.name}."
+    removed = []
+    for tmp in path.parent.iterdir():
+        if not (tmp.name.startswith(prefix) and tmp.name.endswith(".tmp")):
+            continue
+        try:
+            if tmp.stat().st_mtime < _LOADED:
+                tmp.unlink()
+                removed.append(tmp)
+        except FileNotFoundError:  # removed meanwhile by another process
+            pass
+    return removed
+
+
 def write_artifact(
     path: str | Path,
     artifact: Artifact,
@@ -140,9 +170,11 @@ def write_artifact(
 
     Every dataset must have a unit in ``artifact.units`` (use ``"1"`` for
     dimensionless values). The file appears at ``path`` only once complete.
+    Temporary files of earlier killed writes of ``path`` are removed first.
     """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
+    remove_stale_temporaries(path)
     missing = [k for k in artifact.data if k not in artifact.units]
     if missing:
         raise ValueError(f"datasets without units: {', '.join(missing)}")
@@ -156,7 +188,7 @@ def write_artifact(
             f.attrs["hvtfc_artifact"] = FORMAT
             f.attrs["stage"] = artifact.stage
             f.attrs["stage_key"] = artifact.key
-            f.attrs["created"] = _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")
+            f.attrs["created"] = _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds")
             f.attrs["hvtfc_version"] = __version__
             f.attrs["config_file"] = str(config_file)
             f.attrs["meta"] = meta_json
