@@ -39,7 +39,7 @@ def main(argv=None) -> int:
         try:
             mod = importlib.import_module(f"benchmarks.{name}")
             rows += mod.run(cfg=cfg, quick=args.quick, artifacts=Path(args.artifacts))
-        except Exception as exc:  # report and keep going
+        except Exception as exc:  # noqa: BLE001  (report the failure and keep going)
             failed += 1
             traceback.print_exc()
             rows.append({"name": f"{name} FAILED: {exc}", "median_s": None, "baseline": None,

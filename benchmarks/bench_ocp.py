@@ -25,7 +25,7 @@ def run(cfg=None, quick: bool = False, artifacts=None) -> list[dict]:
     for p in (1, 2, 3):
         sols = {}
 
-        def solve(model, p=p):
+        def solve(model, p=p, sols=sols):
             sols[model.name] = solve_ocp(p, cfg, model)
 
         t_tfc = median_time(lambda: solve(tfc), repeats=1 if quick else 3)

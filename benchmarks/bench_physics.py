@@ -60,7 +60,7 @@ def _turn_scalar(m, p, t, theta):
 
 def panel_scalar(v, m, a, e, p, t):
     """Lift, drag, moment and T_max at one condition, one root find per shock and expansion."""
-    mu, pu, tu = _turn_scalar(m, p, t, v.tau_u - a)
+    _, pu, tu = _turn_scalar(m, p, t, v.tau_u - a)
     ml, pl, tl = _turn_scalar(m, p, t, v.tau_l + a)
     mn, pn, tn = _turn_scalar(ml, pl, tl, -v.tau_l)
     _, pa, _ = _turn_scalar(mn, pn, tn, -v.tau_a)

@@ -61,7 +61,7 @@ class VehicleCfg:
     iyy: float = rng(0.0, 1e12)
     h_cg: float = rng(-1e3, 1e3)
     variant: str = rng(choices=("stable", "unstable"))
-    s_cg: dict[str, float] = rng()
+    s_cg: dict[str, float] = rng()  # noqa: RUF009  (rng returns a dataclasses.field)
 
 
 @dataclass(frozen=True)
@@ -129,7 +129,7 @@ class SimulationCfg:
     elevon_mean: float = rng(-1.5, 1.5)
     elevon_amplitude: float = rng(-1.5, 1.5)
     elevon_period: float = rng(1e-6, 1e6)
-    dispersion: DispersionCfg = rng()
+    dispersion: DispersionCfg = rng()  # noqa: RUF009
 
 
 @dataclass(frozen=True)

@@ -48,7 +48,7 @@ def _global(
 
 
 # Command modules register themselves on import.
-from hvtfc.cli import aero_cmd  # noqa: E402,F401
+from hvtfc.cli import aero_cmd  # noqa: F401
 
 for _mod in ("surrogates_cmd", "simulate_cmd", "ocp_cmd", "carleman_cmd", "report_cmd", "pipeline_cmd"):
     try:

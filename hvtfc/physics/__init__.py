@@ -34,4 +34,4 @@ def atmosphere_from_config(cfg) -> Atmosphere:
     )
 
 
-__all__ = ["Atmosphere", "Vehicle", "vehicle_from_config", "atmosphere_from_config"]
+__all__ = ["Atmosphere", "Vehicle", "atmosphere_from_config", "vehicle_from_config"]

@@ -76,7 +76,7 @@ def body_panels(vehicle: Vehicle, mach, alpha, p_inf, t_inf, gamma: float = 1.4)
     t_upper, t_lower [R], fx, fz [lbf/ft] and moment [ft·lbf/ft].
     """
     v = vehicle
-    m_u, p_u, t_u = turn(mach, p_inf, t_inf, v.tau_u - alpha, gamma)
+    _, p_u, t_u = turn(mach, p_inf, t_inf, v.tau_u - alpha, gamma)
     m_l, p_l, t_l = turn(mach, p_inf, t_inf, v.tau_l + alpha, gamma)
     m_n, p_n, t_n = turn(m_l, p_l, t_l, -v.tau_l * np.ones_like(m_l), gamma)
     _, p_a, _ = turn(m_n, p_n, t_n, -v.tau_a * np.ones_like(m_n), gamma)

@@ -152,9 +152,9 @@ register(Stage("build-lookup", "lookup.h5", MESH_SECTIONS[:-1] + ("lookup",), ()
 
 # -------------------------------------------------------------------- compare
 def compare(cfg, inputs, options, progress, artifacts=None):
-    from hvtfc.surrogates.compare import run_comparison
-
     from pathlib import Path
+
+    from hvtfc.surrogates.compare import run_comparison
 
     return run_comparison(cfg, inputs, progress, Path(artifacts or "artifacts") / "figures")
 

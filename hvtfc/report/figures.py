@@ -11,10 +11,10 @@ from pathlib import Path
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
 
-from hvtfc.io import atomic_write  # noqa: E402
+from hvtfc.io import atomic_write
 
 
 def save(fig, path: str | Path) -> Path:
@@ -40,7 +40,7 @@ def trim_map_figure(cfg, vehicle, path, points: int = 121) -> Path:
     ax.contour(mm, aa, t.trimmable.astype(float), levels=[0.5], colors="red", linewidths=1.5)
     lo = cfg.domains.trim_alpha[0]
     ax.axhline(lo, color="white", ls="--", lw=1, label=f"zero-moment domain α ≥ {lo:g} rad")
-    ax.plot([], [], color="red", label="trim limit |δe| = %.2f rad (hatched: untrimmable)" % vehicle.elevon_limit)
+    ax.plot([], [], color="red", label=f"trim limit |δe| = {vehicle.elevon_limit:.2f} rad (hatched: untrimmable)")
     ax.set_xlabel("Mach number [-]")
     ax.set_ylabel("angle of attack α [rad]")
     ax.set_title(f"Figure 3.5: elevon deflection to trim ({vehicle.name} vehicle)")

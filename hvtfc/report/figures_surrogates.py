@@ -17,7 +17,7 @@ def error_histograms(ref, errors, method: str, title: str, path) -> Path:
     fig, axes = plt.subplots(1, 3, figsize=(13, 3.8))
     for ax, o in zip(axes, ("lift", "drag", "moment")):
         vals = ref[o]
-        counts, edges, _ = ax.hist(vals, bins=50, color="tab:blue", alpha=0.7, label="panel method (test set)")
+        counts, _, _ = ax.hist(vals, bins=50, color="tab:blue", alpha=0.7, label="panel method (test set)")
         emax = float(errors[(method, o)].max())
         centre = float(np.median(vals))
         ax.bar(centre, counts.max() * 1.05, width=2 * emax, color="tab:red", alpha=0.5,

@@ -19,7 +19,10 @@ from hvtfc.pipeline.stage import StageOutput
 from hvtfc.report import thesis_tables as tt
 from hvtfc.surrogates.lookup import LookupTable
 from hvtfc.surrogates.models import (
-    FourInputLookupAero, FourInputTFCAero, MachLookupAero, MachTFCAero,
+    FourInputLookupAero,
+    FourInputTFCAero,
+    MachLookupAero,
+    MachTFCAero,
 )
 from hvtfc.surrogates.testset import test_set
 from hvtfc.surrogates.tfc import TFCSurrogate
@@ -108,7 +111,7 @@ def run_comparison(cfg, inputs, progress, figures_dir: Path | None = None) -> St
         data[f"panel/{o}"] = ref[o]
         units[f"panel/{o}"] = "ft*lbf/ft" if o == "moment" else "lbf/ft"
     meta = {"table_3_3": table_3_3, "table_3_4": table_3_4, "temperature": temperature,
-            "samples": int(len(z))}
+            "samples": len(z)}
     progress("figures", 0.95)
     figs = figures_dir or Path("artifacts") / "figures"
     from hvtfc.report.figures_surrogates import comparison_figures

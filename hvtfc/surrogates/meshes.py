@@ -78,8 +78,8 @@ def four_input_values(cfg, vehicle, axes, progress=None):
         delta, phi = atm.ratios(z)
         mach = v / (atm.a_sl * np.sqrt(phi))
         r = panel_method(vehicle, mach, a, e, delta * c.p_sl, phi * c.t_sl, c.gamma)
-        for k in out:
-            out[k][i] = getattr(r, k)
+        for k, arr in out.items():
+            arr[i] = getattr(r, k)
         if progress:
             progress(None, (i + 1) / len(z_axis))
     return out

@@ -274,6 +274,11 @@ def _with_outside(surrogate, outside: str):
 
 
 __all__ = [
-    "METHODS", "MachTFCAero", "FourInputTFCAero", "MachLookupAero", "FourInputLookupAero",
-    "load_aero", "ArtifactError",
+    "METHODS",
+    "ArtifactError",
+    "FourInputLookupAero",
+    "FourInputTFCAero",
+    "MachLookupAero",
+    "MachTFCAero",
+    "load_aero",
 ]

@@ -82,7 +82,7 @@ def test_input_file(run_cli, tmp_path):
     ],
 )
 def test_bad_arguments(run_cli, args, message):
-    code, out, err = run_cli("aero", *args)
+    code, _, err = run_cli("aero", *args)
     assert code == 2
     assert message in err
     assert len(err.strip().splitlines()) == 1 and "Traceback" not in err

@@ -73,7 +73,7 @@ def test_expansion_isentropic_ratios():
 
 
 def test_turn_dispatch_and_no_turn():
-    m, p, t = gd.turn([3.0, 3.0, 3.0], 1.0, 1.0, [0.1, -0.1, 1e-15])
+    m, p, _ = gd.turn([3.0, 3.0, 3.0], 1.0, 1.0, [0.1, -0.1, 1e-15])
     assert p[0] > 1 and p[1] < 1 and p[2] == 1.0 and m[2] == 3.0
 
 

@@ -71,7 +71,7 @@ def test_foreign_and_wrong_stage(tmp_path):
 def test_failed_write_keeps_previous(tmp_path):
     p = write_artifact(tmp_path / "d.h5", make("old"))
     bad = Artifact("demo", "new", {"a": np.zeros(2), "b": object()}, {"a": "1", "b": "1"})
-    with pytest.raises(Exception):
+    with pytest.raises(ValueError, match="object array"):
         write_artifact(p, bad)
     assert read_artifact(p).key == "old"
     assert [q.name for q in tmp_path.iterdir()] == ["d.h5"]

@@ -6,6 +6,8 @@ The bars to beat are the thesis's own numbers (mean absolute errors on the
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 import pytest
 
@@ -42,7 +44,7 @@ def test_beats_the_thesis_table_3_4(comparison, method, lift, drag, moment):
 def test_table_3_3_errors_fall_with_basis(comparison):
     errs = [r["lift_mae"] for r in comparison["table_3_3"]]
     assert len(errs) == 10
-    assert all(b < a for a, b in zip(errs, errs[1:]))
+    assert all(b < a for a, b in itertools.pairwise(errs))
     assert [r["manifolds"] for r in comparison["table_3_3"]] == [n**3 for n in range(1, 11)]
     assert [r["bytes"] for r in comparison["table_3_3"]] == [8 * n**3 for n in range(1, 11)]
 
@@ -105,7 +107,7 @@ def test_surrogate_methods_agree_with_direct(cfg, default_artifacts):
 def test_mesh_artifact_units_and_round_trip(default_artifacts, cfg):
     a = read_artifact(default_artifacts / "mesh.h5", stage="build-mesh")
     assert a.units["full/lift"] == "lbf/ft" and a.units["four/axes/altitude"] == "ft"
-    axes, vals = meshes.unflatten(a, "full")
+    axes, _ = meshes.unflatten(a, "full")
     assert [len(x) for x in axes] == [cfg.mesh.full_state] * 3
     xi = read_artifact(default_artifacts / "xi.h5", stage="fit-xi")
     s = TFCSurrogate.from_arrays(xi.group("full"))
