@@ -8,6 +8,7 @@ format follows the file's extension.
 from __future__ import annotations
 
 import csv
+import io
 import json
 import math
 import os
@@ -92,8 +93,9 @@ def read_columns(path: str | Path) -> dict[str, np.ndarray]:
     """Numeric columns of a CSV file (header row) or an HDF5 file (1-D datasets).
 
     Raises:
-        InputError: missing, empty or unreadable file, or a non-numeric value
-            (naming the column and row).
+        InputError: missing, empty or unreadable file, a non-numeric value or
+            column (naming the column and row), a repeated column name, or
+            HDF5 columns that are not 1-D or not all of one length.
     """
     path = Path(path)
     if not path.is_file():
@@ -102,16 +104,48 @@ def read_columns(path: str | Path) -> dict[str, np.ndarray]:
     if ext in (".h5", ".hdf5"):
         try:
             with h5py.File(path, "r") as f:
-                cols = {k: np.asarray(f[k][()], dtype=float).ravel() for k in f if isinstance(f[k], h5py.Dataset)}
+                cols = {}
+                for k in f:
+                    ds = f[k]
+                    if not isinstance(ds, h5py.Dataset):
+                        continue
+                    if ds.dtype.kind not in "iuf":  # strings, complex, compound: not a number column
+                        what = "text" if ds.dtype.kind in "SUO" else f"{ds.dtype}"
+                        raise InputError(
+                            f"input file {path} column '{k}' holds {what} values, not real numbers"
+                        )
+                    if ds.ndim > 1:
+                        raise InputError(
+                            f"input file {path} column '{k}' has shape {ds.shape}; columns must be 1-D"
+                        )
+                    cols[k] = np.asarray(ds[()], dtype=float).ravel()
+        except InputError:
+            raise
         except (OSError, ValueError, TypeError) as exc:
             raise InputError(f"input file {path} is not a readable HDF5 table ({exc})") from None
+        lengths = {k: len(v) for k, v in cols.items()}
+        if len(set(lengths.values())) > 1:
+            raise InputError(
+                f"input file {path} has columns of different lengths: "
+                + ", ".join(f"{k} {n}" for k, n in lengths.items())
+            )
     elif ext == ".csv":
-        with path.open(newline="") as fh:
+        try:
+            text = path.read_text(encoding="utf-8-sig")
+        except UnicodeDecodeError as exc:
+            raise InputError(f"input file {path} is not UTF-8 text (byte {exc.start})") from None
+        with io.StringIO(text, newline="") as fh:
             reader = csv.reader(fh)
             try:
                 header = [h.strip() for h in next(reader)]
             except StopIteration:
                 raise InputError(f"input file {path} is empty") from None
+            repeated = sorted({h for h in header if header.count(h) > 1})
+            if repeated:
+                raise InputError(
+                    f"input file {path} header names column(s) {', '.join(map(repr, repeated))} "
+                    "more than once"
+                )
             data = {h: [] for h in header}
             for lineno, row in enumerate(reader, start=2):
                 if not any(c.strip() for c in row):
