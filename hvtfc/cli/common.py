@@ -102,8 +102,13 @@ def table(title: str, columns: list[str], rows: list[list], fmt: str = "{:.5g}")
 
 @contextlib.contextmanager
 def progress_bar(description: str, total: float = 1.0):
-    """A rich progress bar; yields ``update(desc, fraction)`` (silent with --quiet)."""
-    if _STATE.quiet:
+    """A rich progress bar; yields ``update(desc, fraction)``.
+
+    Silent with --quiet, and when stderr is not a terminal: there a bar is
+    printed once at the end, so a failing stage would leave a half-done bar
+    above its one-line error (the status line after a stage says what it did).
+    """
+    if _STATE.quiet or not err_console.is_terminal:
         yield lambda *a, **k: None
         return
     with Progress(
