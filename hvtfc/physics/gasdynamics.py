@@ -79,9 +79,9 @@ def _weak_sin2beta(m2: np.ndarray, theta: np.ndarray, gamma: float, newton_steps
     sin²β solves the cubic x³ + b x² + c x + d = 0 (NACA 1135, eq. 150),
     whose three real roots are, in order, the strong shock, the weak shock and
     an entropy-decreasing solution. The trigonometric formula gives the
-    intermediate root; Newton steps on the cubic itself then polish it to
-    rounding level without any further transcendental function. The cubic
-    has one real root only when θ exceeds θ_max (a detached shock).
+    intermediate root; Newton steps on the θ-β-M relation polish it to
+    rounding level. The cubic has one real root only when θ exceeds θ_max
+    (a detached shock).
     """
     sin_t = np.sin(theta)
     s = sin_t * sin_t
@@ -99,14 +99,20 @@ def _weak_sin2beta(m2: np.ndarray, theta: np.ndarray, gamma: float, newton_steps
     x = 2.0 * r * np.cos(np.arccos(arg) / 3.0 - 2.0 * np.pi / 3.0) - b / 3.0
     x = np.clip(x, inv, 1.0)
     # The cubic is ill-conditioned where its roots nearly merge (tiny θ, or θ
-    # near θ_max); Newton steps on the θ-β-M relation itself fix both ends.
-    beta = np.arcsin(np.sqrt(x))
+    # near θ_max); Newton steps on the θ-β-M relation itself, written in
+    # x = sin²β (cot β = √((1−x)/x), cos 2β = 1 − 2x), fix both ends at the
+    # cost of one arctan each.
     for _ in range(newton_steps):
-        f, fp = _theta_and_derivative(m2, beta, gamma)
-        ok = np.abs(fp) > 1e-8
-        beta = beta - np.where(ok, (f - theta) / np.where(ok, fp, 1.0), 0.0)
-    sb = np.sin(beta)
-    return np.clip(sb * sb, inv, 1.0), detached
+        cot = np.sqrt(np.maximum((1.0 - x) / x, 1e-300))
+        mx1 = m2 * x - 1.0
+        u = 2.0 * cot * mx1
+        w = m2 * (gamma + 1.0 - 2.0 * x) + 2.0
+        du = 2.0 * m2 * cot - mx1 / (x * x * cot)
+        slope = (du * w + 2.0 * m2 * u) / (w * w + u * u)  # dθ/dx
+        ok = np.abs(slope) > 1e-12
+        x = x - np.where(ok, (np.arctan2(u, w) - theta) / np.where(ok, slope, 1.0), 0.0)
+        x = np.clip(x, inv, 1.0)
+    return x, detached
 
 
 def oblique_shock(mach, theta, gamma: float = 1.4, check: bool = True) -> dict[str, np.ndarray]:
@@ -194,7 +200,7 @@ def inverse_prandtl_meyer(nu, gamma: float = 1.4) -> np.ndarray:
     y = (nu_c / numax) ** (2.0 / 3.0)
     m = (1.0 + 1.3604 * y + 0.0962 * y**2 - 0.5127 * y**3) / (1.0 - 0.6722 * y - 0.3278 * y**2)
     lnm = np.log(np.maximum(m, 1.0 + 1e-12))
-    for _ in range(6):
+    for _ in range(3):  # Hall is within 5e-4; three Newton steps reach rounding
         mm = np.exp(lnm)
         f = prandtl_meyer(mm, gamma) - nu_c
         dfdln = np.sqrt(np.maximum(mm**2 - 1.0, 1e-300)) / (1.0 + (gamma - 1.0) / 2.0 * mm**2)
@@ -353,7 +359,7 @@ def _turn_one(m: float, p: float, t: float, theta: float, gamma: float) -> tuple
         y = (nu2 / numax) ** (2.0 / 3.0)
         mm = (1.0 + 1.3604 * y + 0.0962 * y**2 - 0.5127 * y**3) / (1.0 - 0.6722 * y - 0.3278 * y**2)
         lnm = math.log(max(mm, 1.0 + 1e-12))
-        for _ in range(6):
+        for _ in range(3):
             mm = math.exp(lnm)
             f = nu(mm) - nu2
             dfdln = math.sqrt(max(mm * mm - 1.0, 1e-300)) / (1.0 + (g - 1.0) / 2.0 * mm * mm)
