@@ -335,6 +335,8 @@ def load_config(path: str | Path) -> Config:
         raise ConfigError(f"{src}: config file not found") from None
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(f"{src}: not valid TOML ({exc})") from None
+    except UnicodeDecodeError as exc:
+        raise ConfigError(f"{src}: not valid TOML (not UTF-8 text at byte {exc.start})") from None
     except OSError as exc:
         raise ConfigError(f"{src}: cannot read config ({exc.strerror})") from None
     cfg = _build(Config, data, src)
