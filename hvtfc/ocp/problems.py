@@ -187,11 +187,12 @@ def _in_domain(dyn: Dynamics):
     return check
 
 
-def _options(cfg, number: int, hessian: str | None, max_iter: int | None) -> Options:
+def _options(cfg, number: int, hessian: str | None, max_iter: int | None, aero_name: str) -> Options:
     s = _section(cfg, number)
+    default_hessian = s.hessian_direct if aero_name == "direct" else s.hessian
     return Options(
         max_iter=max_iter or s.max_iter, a=s.step_scaling, tol_u=s.tol_u, tol=s.kkt_tol,
-        mu0=s.mu0, stop_rule=s.stop_rule, hessian=hessian or s.hessian,
+        mu0=s.mu0, stop_rule=s.stop_rule, hessian=hessian or default_hessian,
     )
 
 
@@ -202,7 +203,8 @@ def build_ocp(number: int, cfg, aero, *, zones: np.ndarray | None = None, hessia
     Args:
         zones: for OCP 2, node masks ``(2, N)`` of the no-fly zones; default:
             from the initial (Q ≡ 0) flight.
-        hessian: ``full`` or ``gauss-newton`` (default: the config's).
+        hessian: ``full`` or ``gauss-newton`` (default: the config's ``hessian``, or
+            ``hessian_direct`` for the panel model).
         max_iter: DPIP iteration limit (default: the config's).
     """
     if number not in (1, 2, 3):
@@ -270,7 +272,7 @@ def build_ocp(number: int, cfg, aero, *, zones: np.ndarray | None = None, hessia
             stage_cost_hess=l_hess, terminal_cost=lf, terminal_cost_grad=lf_grad, terminal_cost_hess=lf_hess,
             ineq=g, ineq_jac=g_jac, in_domain=_in_domain(dyn), name="OCP 1",
         )
-        return OCP(1, dyn, problem, times, dt, u0, _options(cfg, 1, hessian, max_iter))
+        return OCP(1, dyn, problem, times, dt, u0, _options(cfg, 1, hessian, max_iter, aero.name))
 
     def l(X, U, k):
         return 0.5 * w * dt * U[:, 0] ** 2
@@ -307,7 +309,7 @@ def build_ocp(number: int, cfg, aero, *, zones: np.ndarray | None = None, hessia
         stage_cost_hess=l_hess, terminal_cost=lf, terminal_cost_grad=lf_grad, terminal_cost_hess=lf_hess,
         ineq=g, ineq_jac=g_jac, in_domain=_in_domain(dyn), name=f"OCP {number}",
     )
-    return OCP(number, dyn, problem, times, dt, u0, _options(cfg, number, hessian, max_iter),
+    return OCP(number, dyn, problem, times, dt, u0, _options(cfg, number, hessian, max_iter, aero.name),
                zones=None if number == 3 else np.asarray(zones))
 
 
