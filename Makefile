@@ -13,7 +13,10 @@ HVTFC  := $(BIN)/hvtfc
 export OPENBLAS_NUM_THREADS ?= 1
 export OMP_NUM_THREADS ?= 1
 
-.PHONY: venv test smoke reproduce bench clean lint
+CONFIG ?= configs/default.toml
+RUN    := $(HVTFC) --config $(CONFIG) --artifacts $(ART)
+
+.PHONY: venv test smoke reproduce bench clean lint status FORCE
 
 venv: $(STAMP)
 
@@ -27,11 +30,36 @@ test: venv
 	$(BIN)/python -m pytest -q
 	$(MAKE) --no-print-directory smoke
 
-smoke: venv
-	$(HVTFC) --config configs/smoke.toml --artifacts $(ART)/smoke run
+# The pipeline, wired by artifact files. Every stage is FORCE'd: hvtfc itself
+# decides from the stage keys (config sections, input keys, version) whether
+# the artifact on disk is current, so a run with nothing changed reports every
+# stage as cached, and one changed config value reruns only what depends on it.
+reproduce: $(ART)/report.h5
 
-reproduce: venv
-	$(HVTFC) --config configs/default.toml --artifacts $(ART) run
+smoke:
+	$(MAKE) --no-print-directory reproduce CONFIG=configs/smoke.toml ART=$(ART)/smoke
+
+$(ART)/mesh.h5: FORCE | venv
+	$(RUN) build-mesh
+$(ART)/xi.h5: $(ART)/mesh.h5
+	$(RUN) fit-xi
+$(ART)/lookup.h5: FORCE | venv
+	$(RUN) build-lookup
+$(ART)/compare.h5: $(ART)/xi.h5 $(ART)/lookup.h5
+	$(RUN) compare
+$(ART)/trajectories.h5: $(ART)/xi.h5 $(ART)/lookup.h5
+	$(RUN) simulate
+$(ART)/ocp.h5: $(ART)/xi.h5
+	$(RUN) solve-ocp
+$(ART)/carleman.h5: FORCE | venv
+	$(RUN) carleman
+$(ART)/report.h5: $(ART)/compare.h5 $(ART)/trajectories.h5 $(ART)/ocp.h5 $(ART)/carleman.h5
+	$(RUN) report
+
+status: venv
+	$(RUN) status
+
+FORCE:
 
 bench: venv
 	$(BIN)/python -m benchmarks --artifacts $(ART)
