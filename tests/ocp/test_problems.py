@@ -137,3 +137,16 @@ def test_ocp2_matches_independent_nlp(cfg, solutions, tfc_aero):
     assert res.success, res.message
     assert sol.result.cost == pytest.approx(res.fun, rel=0.01)
     np.testing.assert_allclose(sol.result.U[:, 0], res.x, atol=0.05 * np.abs(res.x).max())
+
+
+@pytest.fixture(scope="session")
+def direct_ocp1(cfg, default_artifacts):
+    return solve_ocp(1, cfg, load_aero("direct", cfg, default_artifacts))
+
+
+def test_direct_model_solves_ocp1_and_agrees_with_tfc(solutions, direct_ocp1):
+    """The panel model (numerical partials, vectorised over the nodes) converges to the TFC's cost within 2 %."""
+    assert direct_ocp1.converged, direct_ocp1.stop_reason
+    assert direct_ocp1.result.hessian == "gauss-newton"
+    assert direct_ocp1.result.cost == pytest.approx(solutions[1].result.cost, rel=0.02)
+    np.testing.assert_allclose(direct_ocp1.result.U, solutions[1].result.U, atol=5e-3)
