@@ -133,54 +133,38 @@ class SimulationCfg:
 
 
 @dataclass(frozen=True)
-class OCP1Cfg:
-    tf: float = rng(1e-6, 1e5)
+class _OCPCommon:
+    """Keys every optimal control problem has (horizon, cost weight, DPIP settings)."""
+
+    tf: float = rng(1e-6, 1e5)  # horizon [s]
     nodes: int = rng(3, 100_000)
-    weight: float = rng(0.0, 1e12)
-    alpha_ref: float = rng(-1.5, 1.5)
-    step_scaling: float = rng(1e-6, 1.0)
-    tol_u: float = rng(1e-14, 1.0)
+    weight: float = rng(0.0, 1e12)  # cost weight
+    step_scaling: float = rng(1e-6, 1.0)  # the thesis's a
+    tol_u: float = rng(1e-14, 1.0)  # thesis stop: max |du|
     max_iter: int = rng(1, 100_000)
-    hessian: str = rng(choices=("full", "gauss-newton"))
-    hessian_direct: str = rng(choices=("full", "gauss-newton"))
+    hessian: str = rng(choices=("full", "gauss-newton"))  # with surrogate aerodynamics
+    hessian_direct: str = rng(choices=("full", "gauss-newton"))  # with the panel model
     stop_rule: str = rng(choices=("thesis", "kkt", "either"))
     kkt_tol: float = rng(1e-14, 1.0)
-    mu0: float = rng(1e-12, 1e3)
+    mu0: float = rng(1e-12, 1e3)  # initial barrier
 
 
 @dataclass(frozen=True)
-class OCP2Cfg:
-    tf: float = rng(1e-6, 1e5)
-    nodes: int = rng(3, 100_000)
-    weight: float = rng(0.0, 1e12)
-    step_scaling: float = rng(1e-6, 1.0)
-    tol_u: float = rng(1e-14, 1.0)
-    max_iter: int = rng(1, 100_000)
-    hessian: str = rng(choices=("full", "gauss-newton"))
-    hessian_direct: str = rng(choices=("full", "gauss-newton"))
-    stop_rule: str = rng(choices=("thesis", "kkt", "either"))
-    kkt_tol: float = rng(1e-14, 1.0)
-    mu0: float = rng(1e-12, 1e3)
-    above_x: tuple[float, float] = rng(-1e9, 1e9, length=2)
-    above_z: float = rng(0.0, 282152.0)
-    below_x: tuple[float, float] = rng(-1e9, 1e9, length=2)
-    below_z: float = rng(0.0, 282152.0)
+class OCP1Cfg(_OCPCommon):
+    alpha_ref: float = rng(-1.5, 1.5)  # tracked angle of attack [rad]
 
 
 @dataclass(frozen=True)
-class OCP3Cfg:
-    tf: float = rng(1e-6, 1e5)
-    nodes: int = rng(3, 100_000)
-    weight: float = rng(0.0, 1e12)
-    step_scaling: float = rng(1e-6, 1.0)
-    tol_u: float = rng(1e-14, 1.0)
-    max_iter: int = rng(1, 100_000)
-    hessian: str = rng(choices=("full", "gauss-newton"))
-    hessian_direct: str = rng(choices=("full", "gauss-newton"))
-    stop_rule: str = rng(choices=("thesis", "kkt", "either"))
-    kkt_tol: float = rng(1e-14, 1.0)
-    mu0: float = rng(1e-12, 1e3)
-    t_limit: float = rng(0.0, 1e5)
+class OCP2Cfg(_OCPCommon):
+    above_x: tuple[float, float] = rng(-1e9, 1e9, length=2)  # zone 1 x range [ft]
+    above_z: float = rng(0.0, 282152.0)  # zone 1: z >= above_z [ft]
+    below_x: tuple[float, float] = rng(-1e9, 1e9, length=2)  # zone 2 x range [ft]
+    below_z: float = rng(0.0, 282152.0)  # zone 2: z <= below_z [ft]
+
+
+@dataclass(frozen=True)
+class OCP3Cfg(_OCPCommon):
+    t_limit: float = rng(0.0, 1e5)  # T_max limit [R]
 
 
 @dataclass(frozen=True)

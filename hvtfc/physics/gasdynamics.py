@@ -61,18 +61,6 @@ def theta_max(mach, gamma: float = 1.4) -> np.ndarray:
     return theta_from_beta(mach, beta_max(mach, gamma), gamma)
 
 
-def _theta_and_derivative(m2: np.ndarray, beta: np.ndarray, gamma: float):
-    """θ(β) of the θ-β-M relation and dθ/dβ, for M² = ``m2``."""
-    sb, cb = np.sin(beta), np.cos(beta)
-    u = 2.0 * cb / sb * (m2 * sb * sb - 1.0)
-    w = m2 * (gamma + cb * cb - sb * sb) + 2.0
-    du = -2.0 / (sb * sb) * (m2 * sb * sb - 1.0) + 4.0 * m2 * cb * cb
-    dw = -4.0 * m2 * sb * cb
-    r = u / w
-    dr = (du * w - u * dw) / (w * w)
-    return np.arctan(r), dr / (1.0 + r * r)
-
-
 def _weak_sin2beta(m2: np.ndarray, theta: np.ndarray, gamma: float, newton_steps: int = 2):
     """sin²β of the weak shock and a detachment mask, for M² = ``m2`` and θ > 0.
 

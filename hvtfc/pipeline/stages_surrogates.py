@@ -49,6 +49,15 @@ TEMP_OUT = ("t_ratio_upper", "t_ratio_lower", "t_ratio")
 TRIM_OUT = ("lift", "drag", "elevon_trim", "t_ratio_upper", "t_ratio_lower", "t_ratio")
 
 
+def _fit(axes, vals, outputs, basis, input_names, what) -> TFCSurrogate:
+    """One TFC fit of the named mesh outputs (the domains are the mesh's end nodes)."""
+    basis = tuple(basis) if not isinstance(basis, int) else (basis,) * len(axes)
+    _check_basis(basis, axes, what)
+    return TFCSurrogate.fit_tensor(axes, np.stack([vals[k] for k in outputs]), basis,
+                                   [(a[0], a[-1]) for a in axes], output_names=outputs,
+                                   input_names=input_names)
+
+
 def fit_xi(cfg, inputs, options, progress, artifacts=None):
     mesh = inputs["build-mesh"]
     override = options.get("basis")
@@ -56,45 +65,26 @@ def fit_xi(cfg, inputs, options, progress, artifacts=None):
     data, units, meta = {}, {}, {}
     progress("full-state TFC", 0.0)
     axes, vals = meshes.unflatten(mesh, "full")
-    basis = _basis(t.basis, override)
-    _check_basis(basis, axes, "full-state")
-    full = TFCSurrogate.fit_tensor(axes, np.stack([vals[k] for k in FULL_OUT]), basis,
-                                   [(a[0], a[-1]) for a in axes], output_names=FULL_OUT,
-                                   input_names=meshes.FULL_AXES)
+    full = _fit(axes, vals, FULL_OUT, _basis(t.basis, override), meshes.FULL_AXES, "full-state")
     _store(data, units, "full", full, "lbf/ft, lbf/ft, ft*lbf/ft (sea level)")
-    temp_axes = axes[:2]
-    tb = _basis(t.basis_temperature, override)
-    _check_basis(tb, temp_axes, "temperature")
-    temp = TFCSurrogate.fit_tensor(temp_axes, np.stack([vals[k] for k in TEMP_OUT]), tb,
-                                   [(a[0], a[-1]) for a in temp_axes], output_names=TEMP_OUT,
-                                   input_names=meshes.TRIM_AXES)
+    temp = _fit(axes[:2], vals, TEMP_OUT, _basis(t.basis_temperature, override), meshes.TRIM_AXES,
+                "temperature")
     _store(data, units, "temperature", temp, "1 (T/T_inf)")
     progress("zero-moment TFC", 0.2)
-    axes, vals = meshes.unflatten(mesh, "trim")
-    zb = _basis(t.basis_zero_moment, override)
-    _check_basis(zb, axes, "zero-moment")
-    trim = TFCSurrogate.fit_tensor(axes, np.stack([vals[k] for k in TRIM_OUT]), zb,
-                                   [(a[0], a[-1]) for a in axes], output_names=TRIM_OUT,
-                                   input_names=meshes.TRIM_AXES)
+    taxes, tvals = meshes.unflatten(mesh, "trim")
+    trim = _fit(taxes, tvals, TRIM_OUT, _basis(t.basis_zero_moment, override), meshes.TRIM_AXES,
+                "zero-moment")
     _store(data, units, "trim", trim, "lbf/ft, lbf/ft, rad, 1, 1, 1 (sea level)")
     progress("four-input TFC", 0.4)
     axes4, vals4 = meshes.unflatten(mesh, "four")
-    fb = _basis(t.basis_four_input, override)
-    _check_basis(fb, axes4, "four-input")
     t0 = time.perf_counter()
-    four = TFCSurrogate.fit_tensor(axes4, np.stack([vals4[k] for k in FULL_OUT]), fb,
-                                   [(a[0], a[-1]) for a in axes4], output_names=FULL_OUT,
-                                   input_names=meshes.FOUR_AXES)
+    four = _fit(axes4, vals4, FULL_OUT, _basis(t.basis_four_input, override), meshes.FOUR_AXES,
+                "four-input")
     meta["four_input_fit_s"] = time.perf_counter() - t0
     _store(data, units, "four", four, "lbf/ft, lbf/ft, ft*lbf/ft")
     progress("basis sweep (Table 3.3)", 0.6)
-    axes, vals = meshes.unflatten(mesh, "full")
     for i, n in enumerate(t.basis_sweep):
-        if n > min(len(a) for a in axes):
-            raise InputError(f"tfc.basis_sweep entry {n} exceeds the full-state mesh size {len(axes[0])}")
-        s = TFCSurrogate.fit_tensor(axes, np.stack([vals[k] for k in FULL_OUT]), n,
-                                    [(a[0], a[-1]) for a in axes], output_names=FULL_OUT,
-                                    input_names=meshes.FULL_AXES)
+        s = _fit(axes, vals, FULL_OUT, n, meshes.FULL_AXES, "tfc.basis_sweep")
         _store(data, units, f"sweep/{n}", s, "lbf/ft, lbf/ft, ft*lbf/ft (sea level)")
         progress(None, 0.6 + 0.4 * (i + 1) / len(t.basis_sweep))
     for name, s in (("full", full), ("temperature", temp), ("trim", trim), ("four", four)):
