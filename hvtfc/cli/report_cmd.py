@@ -1,0 +1,54 @@
+"""``hvtfc report``: every reproduced table and figure as one HTML page and its Markdown twin."""
+
+from __future__ import annotations
+
+import typer
+
+from hvtfc.cli import app
+from hvtfc.cli.common import config, info, print_json, run_stage_cli, state
+from hvtfc.errors import ArtifactError
+
+
+@app.command()
+def report(
+    partial: bool = typer.Option(
+        False, "--partial",
+        help="Render from whatever artifacts exist (missing stages say 'not run'), without the stage cache.",
+    ),
+    json_out: bool = typer.Option(False, "--json", help="Print what the report contains as JSON."),
+):
+    """Write <artifacts>/report/index.html and index.md (opens from disk: no server, network or scripts).
+
+    Needs the compare, simulate, solve-ocp and carleman artifacts ('hvtfc run' makes them all);
+    benchmark results are included when <artifacts>/bench.json exists ('make bench').
+    """
+    from hvtfc.pipeline.stages_report import bench_digest
+
+    s = state()
+    if partial:
+        from hvtfc.report.html import build_report
+
+        meta = build_report(config(), s.artifacts)
+    else:
+        from hvtfc.report.html import REPORT_DIR
+
+        digest = bench_digest(s.artifacts)
+        page = s.artifacts / REPORT_DIR / "index.html"
+        forced = s.force
+        if not page.exists() or not (page.parent / "index.md").exists():
+            s.force = True  # report.h5 may be current while its pages were deleted: render again
+        try:
+            meta = run_stage_cli("report", {"bench": digest} if digest else {}).artifact.meta
+        except ArtifactError as exc:
+            raise ArtifactError(f"{exc}; or render what exists with 'hvtfc report --partial'") from None
+        finally:
+            s.force = forced
+    if json_out:
+        print_json({k: meta[k] for k in ("html", "markdown", "tables", "figures", "not_run")})
+        return
+    html_path = (s.artifacts / meta["html"]).resolve()
+    not_run = [n["what"] for n in meta["not_run"] if not n["what"].startswith("stage ")]
+    info(f"report: {len(meta['tables'])} tables, {len(meta['figures'])} figures"
+         + (f"; not run: {'; '.join(not_run)}" if not_run else ""))
+    print(html_path)
+    print((s.artifacts / meta["markdown"]).resolve())
