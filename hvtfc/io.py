@@ -23,6 +23,13 @@ from hvtfc.errors import InputError
 TABLE_EXTENSIONS = (".csv", ".h5", ".hdf5", ".json")
 
 
+def _umask_mode() -> int:
+    """0o666 less the process umask: the mode a plain open() would give a new file."""
+    mask = os.umask(0)
+    os.umask(mask)
+    return 0o666 & ~mask
+
+
 def atomic_write(path: str | Path, write, mode: str = "w") -> Path:
     """Call ``write(file_object_or_path)`` on a temporary file, then move it to ``path``."""
     path = Path(path)
@@ -35,6 +42,7 @@ def atomic_write(path: str | Path, write, mode: str = "w") -> Path:
         else:
             with os.fdopen(fd, mode, newline="" if "b" not in mode else None) as fh:
                 write(fh)
+        os.chmod(tmp, _umask_mode())  # mkstemp makes 0600 files
         os.replace(tmp, path)
     except BaseException:
         if os.path.exists(tmp):

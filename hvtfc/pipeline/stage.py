@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -159,14 +160,17 @@ def run_stage(
             note = "forced rebuild" if existing.key == key else "config or inputs changed"
         except ArtifactError as exc:
             note = f"rebuilding: {exc}"
+    t0 = time.perf_counter()
     out: StageOutput = stage.func(
         cfg, inputs, options, progress or (lambda *a, **k: None), artifacts=artifacts
     )
+    elapsed = time.perf_counter() - t0
     artifact = Artifact(stage=name, key=key, data=out.data, units=out.units, meta=out.meta)
     provenance = {
         "config_section": cfg.section(*stage.sections),
         "options": options,
         "inputs": {k: {"key": a.key, "file": stage_file(k)} for k, a in inputs.items()},
+        "elapsed_s": elapsed,
     }
     write_artifact(path, artifact, config_file=cfg.source, provenance=provenance)
     return RunResult(read_artifact(path, stage=name), False, path, note)

@@ -79,7 +79,10 @@ def solve_all(cfg, inputs, options, progress, artifacts=None):
         def prog(desc, frac, f0=frac0):
             progress(desc, f0 + frac / len(runs))
 
-        aero = load_aero(a, cfg, art)
+        # Surrogates extrapolate past their boxes (finite differences and
+        # line-search trials may step there); the problem's own domain check
+        # keeps every accepted trajectory inside.
+        aero = load_aero(a, cfg, art, outside="extrapolate")
         sol = solve_ocp(p, cfg, aero, hessian=hessian, progress=prog)
         check = refly(cfg, sol)
         solutions[(p, a)] = (sol, check)

@@ -36,6 +36,7 @@ import numpy as np
 
 from hvtfc import __version__
 from hvtfc.errors import ArtifactError
+from hvtfc.io import _umask_mode
 
 FORMAT = "hvtfc-artifact-1"
 
@@ -205,6 +206,7 @@ def write_artifact(
             f.flush()
         with open(tmp, "rb+") as fh:
             os.fsync(fh.fileno())
+        os.chmod(tmp, _umask_mode())  # mkstemp makes 0600 files
         os.replace(tmp, path)
     except BaseException:
         try:

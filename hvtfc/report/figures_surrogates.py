@@ -14,7 +14,7 @@ NAMES = {"lookup4": "4-input lookup", "lookup-mach": "Mach lookup", "tfc": "TFC 
 
 def error_histograms(ref, errors, method: str, title: str, path) -> Path:
     """Histogram of the panel method's outputs with a bar as wide as the method's max error."""
-    fig, axes = plt.subplots(1, 3, figsize=(13, 3.8))
+    fig, axes = plt.subplots(1, 3, figsize=(13, 4.2), layout="constrained")
     for ax, o in zip(axes, ("lift", "drag", "moment")):
         vals = ref[o]
         counts, _, _ = ax.hist(vals, bins=50, color="tab:blue", alpha=0.7, label="panel method (test set)")
@@ -32,7 +32,7 @@ def error_histograms(ref, errors, method: str, title: str, path) -> Path:
 def mae_bars(table_3_4, path, with_thesis: bool) -> Path:
     """Mean absolute errors of lift, drag and moment per method (log scale)."""
     methods = [r for r in table_3_4 if r["method"] != "panel"]
-    fig, axes = plt.subplots(1, 3, figsize=(13, 3.8))
+    fig, axes = plt.subplots(1, 3, figsize=(13, 4.2), layout="constrained")
     x = np.arange(len(methods))
     for ax, o in zip(axes, ("lift", "drag", "moment")):
         ours = [r[f"{o}_mae"] for r in methods]
@@ -62,14 +62,15 @@ def trimmed_surfaces(cfg, tfc, path_forces, path_temp) -> list[Path]:
         (path_forces, ("lift", "drag"), "Figure 3.6: trimmed lift and drag at sea level (TFC)"),
         (path_temp, ("t_ratio", "elevon_trim"), "Figure 3.7: T_max/T∞ and δe_trim of the trimmed vehicle (TFC)"),
     ):
-        fig, axes = plt.subplots(1, 2, figsize=(12, 4.2))
+        fig, axes = plt.subplots(1, 2, figsize=(12.5, 4.4), layout="constrained")
         for ax, k in zip(axes, keys):
             cs = ax.contourf(mm, aa, r[names.index(k)], levels=21, cmap="viridis")
-            unit = {"lift": "lbf/ft", "drag": "lbf/ft", "t_ratio": "-", "elevon_trim": "rad"}[k]
-            fig.colorbar(cs, ax=ax, label=f"{k} [{unit}]")
+            label = {"lift": "trimmed lift [lbf/ft]", "drag": "trimmed drag [lbf/ft]",
+                     "t_ratio": "T_max / T∞ [-]", "elevon_trim": "δe_trim [rad]"}[k]
+            fig.colorbar(cs, ax=ax, label=label)
             ax.set_xlabel("Mach number [-]")
             ax.set_ylabel("α [rad]")
-            ax.set_title(k)
+            ax.set_title(label.split(" [")[0])
         fig.suptitle(title)
         out.append(save(fig, path))
     return out
