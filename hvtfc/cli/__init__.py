@@ -11,6 +11,7 @@ import sys
 from pathlib import Path
 
 import typer
+from typer.exceptions import TyperException
 
 from hvtfc import __version__
 from hvtfc.cli import common
@@ -62,7 +63,21 @@ def main() -> None:
     """Console-script entry point: user errors print one line and exit 2."""
     debug = "--debug" in sys.argv[1:]
     try:
-        app()
+        code = app(standalone_mode=False)
+    except TyperException as exc:  # usage errors: unknown command or option, unparsable value
+        if type(exc).__name__ == "NoArgsIsHelpError":  # bare `hvtfc`: the help, not an error
+            sys.stdout.write(exc.format_message() + "\n")
+            sys.exit(0)
+        if debug:
+            raise
+        ctx = getattr(exc, "ctx", None)
+        path = getattr(ctx, "command_path", "") or ""
+        where = f"{'hvtfc' if ' ' not in path else path} --help"
+        sys.stderr.write(f"error: {exc.format_message()} (see '{where}')\n")
+        sys.exit(exc.exit_code)
+    except typer.Abort:
+        sys.stderr.write("interrupted; artifacts already written are intact\n")
+        sys.exit(130)
     except HvtfcError as exc:
         if debug:
             raise
@@ -76,3 +91,4 @@ def main() -> None:
     except KeyboardInterrupt:
         common.err_console.print("interrupted; artifacts already written are intact")
         sys.exit(130)
+    sys.exit(code if isinstance(code, int) else 0)

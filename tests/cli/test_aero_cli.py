@@ -126,3 +126,8 @@ def test_trim_map_png(run_cli, tmp_path):
     out = tmp_path / "t.png"
     code, _, _ = run_cli("trim-map", "--output", out, "--points", "21")
     assert code == 0 and out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_bare_command_prints_help(run_cli):
+    code, out, err = run_cli()
+    assert code == 0 and "Usage: hvtfc" in out and "aero" in out and err == ""

@@ -116,11 +116,6 @@ def test_usage_errors_exit_2_without_traceback(hv, args, fragment):
     assert fragment in err
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="hvtfc.cli.main lets click print its own usage errors: 'Usage: ...', 'Try ... --help', "
-    "a blank line and 'Error: ...' (four lines), not one 'error: ...' line",
-)
 @pytest.mark.parametrize("args, fragment", USAGE)
 def test_usage_errors_are_one_line(hv, args, fragment):
     code, _, err = hv(*args)
