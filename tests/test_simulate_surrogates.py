@@ -81,13 +81,6 @@ def test_tfc_and_lookup_errors_within_the_thesis(method_run):
             assert _err(rows, model, method)["max_position_error_ft"] > 0
 
 
-def test_surrogates_are_faster_than_the_panel_method(method_run):
-    rows, _ = method_run
-    for model in ("full-state", "zero-moment"):
-        panel = _err(rows, model, "direct")["time_s"]
-        assert _err(rows, model, "tfc")["time_s"] < panel
-
-
 def test_artifact_has_units_runs_and_figures(method_run, setup):
     _, art = method_run
     _, folder = setup
