@@ -7,7 +7,8 @@ groups), each with a ``units`` attribute, plus root attributes:
   (ISO 8601, UTC), ``hvtfc_version``, ``config_file``;
 - ``meta``: JSON of small stage-specific values (tables, scalars);
 - ``checksum``: SHA-256 over every dataset's name, dtype, shape, bytes and
-  units and over ``meta``, so truncation or tampering is detected on read.
+  units, the root attributes above, ``meta`` and the provenance, so
+  truncation or tampering anywhere is detected on read.
 
 A ``provenance`` group carries the config section, the input artifacts' keys,
 package versions and the git commit when there is one.
@@ -77,6 +78,15 @@ class Artifact:
         """Datasets below ``prefix/`` with the prefix stripped."""
         p = prefix.rstrip("/") + "/"
         return {k[len(p):]: v for k, v in self.data.items() if k.startswith(p)}
+
+
+_HEADER_KEYS = ("stage", "stage_key", "created", "hvtfc_version", "config_file")
+
+
+def _signed_text(header: dict, meta_json: str, prov_json: dict) -> str:
+    """The root attributes, meta and provenance as one canonical string for the checksum."""
+    return json.dumps({"header": {k: str(header[k]) for k in _HEADER_KEYS}, "meta": meta_json,
+                       "provenance": prov_json}, sort_keys=True)
 
 
 def _checksum(data: dict[str, np.ndarray], units: dict[str, str], meta_json: str) -> str:
@@ -181,28 +191,31 @@ def write_artifact(
         raise ValueError(f"datasets without units: {', '.join(missing)}")
     data = {k: _storable(v) for k, v in artifact.data.items()}
     meta_json = json.dumps(artifact.meta, sort_keys=True, default=_json_default)
-    checksum = _checksum(data, artifact.units, meta_json)
+    p = dict(provenance or {})
+    p.setdefault("versions", package_versions())
+    p.setdefault("git_commit", git_commit())
+    prov_json = {k: json.dumps(v, sort_keys=True, default=_json_default) for k, v in p.items()}
+    header = {
+        "stage": artifact.stage, "stage_key": artifact.key,
+        "created": _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds"),
+        "hvtfc_version": __version__, "config_file": str(config_file),
+    }
+    checksum = _checksum(data, artifact.units, _signed_text(header, meta_json, prov_json))
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     os.close(fd)
     try:
         with h5py.File(tmp, "w") as f:
             f.attrs["hvtfc_artifact"] = FORMAT
-            f.attrs["stage"] = artifact.stage
-            f.attrs["stage_key"] = artifact.key
-            f.attrs["created"] = _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds")
-            f.attrs["hvtfc_version"] = __version__
-            f.attrs["config_file"] = str(config_file)
+            for k, v in header.items():
+                f.attrs[k] = v
             f.attrs["meta"] = meta_json
             f.attrs["checksum"] = checksum
             for name, arr in data.items():
                 ds = f.create_dataset(name, data=arr)
                 ds.attrs["units"] = artifact.units[name]
             prov = f.create_group("provenance")
-            p = dict(provenance or {})
-            p.setdefault("versions", package_versions())
-            p.setdefault("git_commit", git_commit())
-            for k, v in p.items():
-                prov.attrs[k] = json.dumps(v, sort_keys=True, default=_json_default)
+            for k, v in prov_json.items():
+                prov.attrs[k] = v
             f.flush()
         with open(tmp, "rb+") as fh:
             os.fsync(fh.fileno())
@@ -247,9 +260,10 @@ def read_artifact(path: str | Path, stage: str | None = None) -> Artifact:
                     visit(top, obj)
                 else:
                     obj.visititems(lambda n, o, t=top: visit(f"{t}/{n}", o))
-            prov = {}
+            prov_json = {}
             if "provenance" in f:
-                prov = {k: json.loads(v) for k, v in f["provenance"].attrs.items()}
+                prov_json = {k: str(v) for k, v in f["provenance"].attrs.items()}
+            prov = {k: json.loads(v) for k, v in prov_json.items()}
     except ArtifactError:
         raise
     except (OSError, KeyError, ValueError, RuntimeError) as exc:
@@ -257,7 +271,8 @@ def read_artifact(path: str | Path, stage: str | None = None) -> Artifact:
     if stage is not None and attrs.get("stage") != stage:
         raise ArtifactError(f"{path}: made by stage '{attrs.get('stage')}', expected '{stage}'")
     meta_json = str(attrs.get("meta", "{}"))
-    if _checksum(data, units, meta_json) != attrs.get("checksum"):
+    header = {k: str(attrs.get(k, "")) for k in _HEADER_KEYS}
+    if _checksum(data, units, _signed_text(header, meta_json, prov_json)) != attrs.get("checksum"):
         raise ArtifactError(f"{path}: content checksum does not match (tampered or corrupt)")
     return Artifact(
         stage=str(attrs["stage"]),

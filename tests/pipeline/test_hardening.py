@@ -248,7 +248,8 @@ def test_damaged_artifact_shown_corrupt_and_rebuilt(tmp_path, tiny, run_cli, dam
 @pytest.mark.parametrize(
     "attr, value, note",
     [
-        ("stage_key", "0" * 64, "config or inputs changed"),  # a key that matches no config
+        ("stage_key", "0" * 64, "checksum does not match"),  # the key is covered by the checksum
+        ("created", "1999-01-01T00:00:00+00:00", "checksum does not match"),
         ("stage", "fit-xi", "expected 'build-mesh'"),  # someone else's file at our name
         ("hvtfc_artifact", "not-ours", "foreign"),
     ],
@@ -262,6 +263,17 @@ def test_tampered_attributes_never_read_as_current(tmp_path, tiny, attr, value, 
     again = run_stage("build-mesh", cfg, tmp_path)
     assert not again.cached and note in again.note
     assert again.artifact.key == first.artifact.key
+
+
+def test_tampered_provenance_is_a_checksum_mismatch(tmp_path, tiny):
+    cfg = load_config(tiny)
+    first = run_stage("build-mesh", cfg, tmp_path)
+    with h5py.File(first.path, "r+") as f:
+        f["provenance"].attrs["options"] = '{"forged": true}'
+    assert _rows(cfg, tmp_path)["build-mesh"]["state"].startswith("corrupt")
+    again = run_stage("build-mesh", cfg, tmp_path)
+    assert not again.cached and "checksum does not match" in again.note
+    assert again.artifact.provenance["options"] == {}
 
 
 def test_tampered_meta_is_a_checksum_mismatch(tmp_path, tiny):
