@@ -126,18 +126,20 @@ class AeroModel:
         atm = self.atmosphere
         return [(atm.z_min_ft, atm.z_max_ft)] + [(-np.inf, np.inf)] * 3
 
-    def _fd_jacobian(self, func, inputs: list[np.ndarray], names) -> dict[str, np.ndarray]:
+    def _fd_jacobian(self, func, inputs: list[np.ndarray], names, bounds=None) -> dict[str, np.ndarray]:
         """Central differences of ``func(*inputs) -> dict`` for all points in one call.
 
         All 2·d perturbed copies of the inputs are stacked on a new leading
         axis and evaluated together, so the panel method runs once. At the
-        ends of :meth:`_fd_bounds` (sea level, the top of the atmosphere) the
-        difference is one-sided instead of stepping outside the domain.
+        ends of ``bounds`` (default :meth:`_fd_bounds`: sea level, the top of
+        the atmosphere) the difference is one-sided instead of stepping outside
+        the domain.
         """
         d = len(inputs)
         stacked = [np.repeat(x[None], 2 * d, axis=0) for x in inputs]
         widths = []
-        for j, (h, (lo, hi)) in enumerate(zip(self.fd_steps[:d], self._fd_bounds()[:d])):
+        bounds = self._fd_bounds() if bounds is None else bounds
+        for j, (h, (lo, hi)) in enumerate(zip(self.fd_steps[:d], bounds[:d])):
             if lo == -np.inf and hi == np.inf:
                 stacked[j][2 * j] += h
                 stacked[j][2 * j + 1] -= h

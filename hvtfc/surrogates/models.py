@@ -170,12 +170,19 @@ class MachLookupAero(_Scaled):
 
     def _full(self, z, v, alpha, elevon, derivatives):
         values, mach = self._full_values(z, v, alpha, elevon)
-        jac = self._fd_jacobian(lambda *x: self._full_values(*x)[0], [z, v, alpha, elevon], FULL_OUTPUTS) if derivatives else {}
+        jac = {}
+        if derivatives:  # one-sided at the table's α and δe edges (its Mach edge depends on z, v)
+            bounds = self._fd_bounds()[:2] + [tuple(b) for b in self.full_table.domains[1:3]]
+            jac = self._fd_jacobian(lambda *x: self._full_values(*x)[0], [z, v, alpha, elevon], FULL_OUTPUTS,
+                                    bounds)
         return AeroResult(values, mach, jac)
 
     def _trimmed(self, z, v, alpha, derivatives):
         values, mach = self._trim_values(z, v, alpha)
-        jac = self._fd_jacobian(lambda *x: self._trim_values(*x)[0], [z, v, alpha], TRIM_OUTPUTS) if derivatives else {}
+        jac = {}
+        if derivatives:
+            bounds = self._fd_bounds()[:2] + [tuple(self.trimmed_table.domains[1])]
+            jac = self._fd_jacobian(lambda *x: self._trim_values(*x)[0], [z, v, alpha], TRIM_OUTPUTS, bounds)
         return AeroResult(values, mach, jac)
 
 
@@ -195,7 +202,10 @@ class FourInputLookupAero(AeroModel):
     def _full(self, z, v, alpha, elevon, derivatives):
         values = self._values(z, v, alpha, elevon)
         mach = self.atmosphere.mach(z, v)
-        jac = self._fd_jacobian(self._values, [z, v, alpha, elevon], FULL_OUTPUTS) if derivatives else {}
+        jac = {}
+        if derivatives:  # one-sided at the table's edges
+            jac = self._fd_jacobian(self._values, [z, v, alpha, elevon], FULL_OUTPUTS,
+                                    [tuple(b) for b in self.table.domains])
         return AeroResult(values, mach, jac)
 
     def _trimmed(self, z, v, alpha, derivatives):
