@@ -26,9 +26,10 @@ $(STAMP): pyproject.toml
 	$(BIN)/python -m pip install --quiet --disable-pip-version-check -e '.[test]'
 	@touch $(STAMP)
 
+# The smoke pipeline first; the report test then reuses its (cached) artifacts.
 test: venv
-	$(BIN)/python -m pytest -q
 	$(MAKE) --no-print-directory smoke
+	HVTFC_SMOKE_ARTIFACTS=$(abspath $(ART))/smoke $(BIN)/python -m pytest -q
 
 # The pipeline, wired by artifact files. Every stage is FORCE'd: hvtfc itself
 # decides from the stage keys (config sections, input keys, version) whether
