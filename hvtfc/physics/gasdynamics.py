@@ -61,7 +61,7 @@ def theta_max(mach, gamma: float = 1.4) -> np.ndarray:
     return theta_from_beta(mach, beta_max(mach, gamma), gamma)
 
 
-def _weak_sin2beta(m2: np.ndarray, theta: np.ndarray, gamma: float, newton_steps: int = 2):
+def _weak_sin2beta(m2: np.ndarray, theta: np.ndarray, gamma: float, newton_steps: int = 1):
     """sin²β of the weak shock and a detachment mask, for M² = ``m2`` and θ > 0.
 
     sin²β solves the cubic x³ + b x² + c x + d = 0 (NACA 1135, eq. 150),
@@ -71,21 +71,42 @@ def _weak_sin2beta(m2: np.ndarray, theta: np.ndarray, gamma: float, newton_steps
     rounding level. The cubic has one real root only when θ exceeds θ_max
     (a detached shock).
     """
-    sin_t = np.sin(theta)
-    s = sin_t * sin_t
+    shape = np.shape(theta)
+    m2 = np.atleast_1d(np.asarray(m2, dtype=float))
+    theta = np.atleast_1d(np.asarray(theta, dtype=float))
+    g = gamma
+    s = np.sin(theta)
+    s *= s  # sin²θ
     inv = 1.0 / m2
-    b = -(m2 + 2.0) * inv - gamma * s
-    c = (2.0 * m2 + 1.0) * inv * inv + ((gamma + 1.0) ** 2 / 4.0 + (gamma - 1.0) * inv) * s
-    d = -(1.0 - s) * inv * inv
-    p = c - b * b / 3.0
-    q = 2.0 * b**3 / 27.0 - b * c / 3.0 + d
-    detached = 4.0 * p**3 + 27.0 * q * q > 0.0
-    r = np.sqrt(np.maximum(-p / 3.0, 1e-300))
-    arg = np.clip(-q / (2.0 * r**3), -1.0, 1.0)
-    # Roots 2r cos(phi - 2πk/3) - b/3, phi = acos(arg)/3, are ordered
+    inv2 = inv * inv
+    b = (m2 + 2.0) * inv
+    b += g * s
+    b *= -1.0
+    c = (g - 1.0) * inv
+    c += (g + 1.0) ** 2 / 4.0
+    c *= s
+    c += (2.0 * m2 + 1.0) * inv2
+    d = (s - 1.0) * inv2
+    b3 = b / 3.0
+    p = c - b * b3  # depressed cubic y³ + p y + q, x = y − b/3
+    q = b3 * b3
+    q *= 2.0 * b3
+    q -= b3 * c
+    q += d
+    r = np.maximum(p * (-1.0 / 3.0), 1e-300)
+    r3 = r * np.sqrt(r)  # r^(3/2)
+    detached = p * p * p * 4.0 + 27.0 * q * q > 0.0
+    arg = q / (-2.0 * r3)
+    np.clip(arg, -1.0, 1.0, out=arg)
+    # Roots 2√r cos(phi − 2πk/3) − b/3, phi = acos(arg)/3, are ordered
     # k = 0 > 1 > 2; k = 1 is the weak shock.
-    x = 2.0 * r * np.cos(np.arccos(arg) / 3.0 - 2.0 * np.pi / 3.0) - b / 3.0
-    x = np.clip(x, inv, 1.0)
+    x = np.arccos(arg)
+    x *= 1.0 / 3.0
+    x -= 2.0 * np.pi / 3.0
+    np.cos(x, out=x)
+    x *= 2.0 * np.sqrt(r)
+    x -= b3
+    np.clip(x, inv, 1.0, out=x)
     # The cubic is ill-conditioned where its roots nearly merge (tiny θ, or θ
     # near θ_max); Newton steps on the θ-β-M relation itself, written in
     # x = sin²β (cot β = √((1−x)/x), cos 2β = 1 − 2x), fix both ends at the
@@ -94,13 +115,17 @@ def _weak_sin2beta(m2: np.ndarray, theta: np.ndarray, gamma: float, newton_steps
         cot = np.sqrt(np.maximum((1.0 - x) / x, 1e-300))
         mx1 = m2 * x - 1.0
         u = 2.0 * cot * mx1
-        w = m2 * (gamma + 1.0 - 2.0 * x) + 2.0
+        w = (g + 1.0 - 2.0 * x) * m2
+        w += 2.0
         du = 2.0 * m2 * cot - mx1 / (x * x * cot)
-        slope = (du * w + 2.0 * m2 * u) / (w * w + u * u)  # dθ/dx
-        ok = np.abs(slope) > 1e-12
-        x = x - np.where(ok, (np.arctan2(u, w) - theta) / np.where(ok, slope, 1.0), 0.0)
-        x = np.clip(x, inv, 1.0)
-    return x, detached
+        slope = du * w + 2.0 * m2 * u
+        slope /= w * w + u * u  # dθ/dx
+        step = np.arctan2(u, w)
+        step -= theta
+        np.divide(step, slope, out=step, where=np.abs(slope) > 1e-12)
+        x -= step
+        np.clip(x, inv, 1.0, out=x)
+    return x.reshape(shape), detached.reshape(shape)
 
 
 def oblique_shock(mach, theta, gamma: float = 1.4, check: bool = True) -> dict[str, np.ndarray]:
