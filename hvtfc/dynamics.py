@@ -197,10 +197,12 @@ class Dynamics:
         """
         x2, u2, _ = self._as_batch(x, u)
         b = x2.shape[0]
-        bad = np.zeros(b, dtype=bool)
         lim = self.limits
         if lim is None:
-            return bad, []
+            return np.zeros(b, dtype=bool), []
+        if b == 1 and self._inside_one(x2[0], u2[0], lim):  # the single-trajectory hot path
+            return np.zeros(1, dtype=bool), []
+        bad = np.zeros(b, dtype=bool)
         checks = [
             (x2[:, IALPHA], lim.alpha, "alpha", " rad"),
             (x2[:, IZ], lim.altitude, "altitude", " ft"),
@@ -231,6 +233,24 @@ class Dynamics:
                     int(i), f"{label} = {vals[i]:.6g}{unit} outside [{lo:g}, {hi:g}]{unit}"
                 )
         return bad, [reasons[int(i)] for i in np.flatnonzero(bad)]
+
+    def _inside_one(self, x, u, lim: Limits) -> bool:
+        """True when one (state, control) pair is inside every limit (scalar arithmetic)."""
+        alpha, z, v = float(x[IALPHA]), float(x[IZ]), float(x[IV])
+        if not (lim.alpha[0] <= alpha <= lim.alpha[1] and lim.altitude[0] <= z <= lim.altitude[1] and v > 0.0):
+            return False
+        if lim.velocity is not None and not lim.velocity[0] <= v <= lim.velocity[1]:
+            return False
+        if lim.elevon is not None and self.control_names == ("elevon",):
+            if not lim.elevon[0] <= float(u[0]) <= lim.elevon[1]:
+                return False
+        if lim.mach is not None:
+            atm = self.aero.atmosphere
+            _, phi = atm.ratios(np.array([z]))
+            mach = v / (atm.a_sl * float(np.sqrt(phi[0])))
+            if not lim.mach[0] <= mach <= lim.mach[1]:
+                return False
+        return True
 
     def check(self, x, u) -> None:
         """Raise DomainError naming the first row of ``(x, u)`` outside :attr:`limits`."""
