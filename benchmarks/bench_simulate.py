@@ -81,9 +81,9 @@ def _rows_for(cfg, aero, label, repeats, baselines=None):
         names = ("same run, panel method",) * 3
     return [
         row(f"zero-moment 120 s trajectory, {label}, RK4 dt={zdt:g} s", t_zm, names[0], b_zm,
-            2.0 if label == "panel" else None),
+            2.0 if label == "panel" else 0.05),
         row(f"full-state 10 s trajectory, {label}, RK4 dt={fdt:g} s", t_fs, names[1], b_fs,
-            1.0 if label == "panel" else None),
+            1.0 if label == "panel" else 0.05),
         row(f"{BATCH} zero-moment trajectories, batch RK4, {label}", t_batch, names[2], b_batch,
             5.0),
     ], (t_zm, t_fs, t_batch)
