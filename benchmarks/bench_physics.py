@@ -105,7 +105,14 @@ def run(cfg=None, quick: bool = False, artifacts=None) -> list[dict]:
     mt = rng.uniform(*cfg.domains.mach, n)
     at = rng.uniform(*cfg.domains.trim_alpha, n)
     trim_t = median_time(lambda: trim(v, mt, at), repeats=3)
+    from hvtfc.surrogates import meshes
+
+    m = cfg.mesh
+    sizes = {"full": m.full_state, "trim": m.zero_moment, "four": m.four_input}
+    t_mesh = median_time(lambda: meshes.build_all(cfg, meshes.cgl_axes, sizes), repeats=1 if quick else 3)
     return [
+        row(f"build-mesh: all three CGL meshes ({m.full_state}^3, {m.zero_moment}^2, {m.four_input}^4)",
+            t_mesh, None, None, 20.0),
         row(f"direct model, {n} conditions (L, D, M, T_max)", direct,
             f"per-point scalar fsolve (timed on {sub}, scaled)", base, 0.050),
         row(f"trim of {n} (M, alpha) pairs", trim_t, None, None, 0.5),
