@@ -63,7 +63,7 @@ def main() -> None:
     """Console-script entry point: user errors print one line and exit 2."""
     debug = "--debug" in sys.argv[1:]
     try:
-        code = app(standalone_mode=False)
+        code = app(prog_name="hvtfc", standalone_mode=False)
     except TyperException as exc:  # usage errors: unknown command or option, unparsable value
         if type(exc).__name__ == "NoArgsIsHelpError":  # bare `hvtfc`: the help, not an error
             sys.stdout.write(exc.format_message() + "\n")
