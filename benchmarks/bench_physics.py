@@ -91,10 +91,11 @@ def run(cfg=None, quick: bool = False, artifacts=None) -> list[dict]:
     d, phi = atm.ratios(z)
     mach = vel / (atm.a_sl * np.sqrt(phi))
     p, t = d * cfg.constants.p_sl, phi * cfg.constants.t_sl
-    direct = median_time(lambda: panel_method(v, mach, a, e, p, t), repeats=7)
+    direct = median_time(lambda: panel_method(v, mach, a, e, p, t), repeats=31)
     sub = 100 if quick else 300
     base_sub = median_time(
-        lambda: [panel_scalar(v, mach[i], a[i], e[i], p[i], t[i]) for i in range(sub)], repeats=1
+        lambda: [panel_scalar(v, mach[i], a[i], e[i], p[i], t[i]) for i in range(sub)],
+        repeats=1 if quick else 3,
     )
     base = base_sub * n / sub
     # the scalar baseline must agree with the vectorised model

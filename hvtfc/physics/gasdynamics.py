@@ -128,7 +128,8 @@ def _weak_sin2beta(m2: np.ndarray, theta: np.ndarray, gamma: float, newton_steps
     return x.reshape(shape), detached.reshape(shape)
 
 
-def oblique_shock(mach, theta, gamma: float = 1.4, check: bool = True) -> dict[str, np.ndarray]:
+def oblique_shock(mach, theta, gamma: float = 1.4, check: bool = True,
+                  with_beta: bool = True) -> dict[str, np.ndarray]:
     """Weak oblique shock turning a stream of Mach ``mach`` by ``theta`` > 0 [rad].
 
     Returns a dict with ``beta`` [rad], ``mach2``, ``p_ratio`` (P₂/P₁) and
@@ -174,7 +175,10 @@ def oblique_shock(mach, theta, gamma: float = 1.4, check: bool = True) -> dict[s
     sb, cb = np.sqrt(x), np.sqrt(1.0 - x)
     sin_bt = sb * np.cos(theta) - cb * np.sin(theta)  # sin(β − θ)
     mach2 = np.sqrt(mn2_after) / sin_bt
-    return {"beta": np.arcsin(sb), "mach2": mach2, "p_ratio": p_ratio, "t_ratio": t_ratio}
+    out = {"mach2": mach2, "p_ratio": p_ratio, "t_ratio": t_ratio}
+    if with_beta:
+        out["beta"] = np.arcsin(sb)
+    return out
 
 
 def nu_max(gamma: float = 1.4) -> float:
@@ -187,9 +191,10 @@ def prandtl_meyer(mach, gamma: float = 1.4) -> np.ndarray:
     mach = np.asarray(mach, dtype=float)
     k = np.sqrt((gamma + 1.0) / (gamma - 1.0))
     with np.errstate(invalid="ignore"):
-        m21 = mach**2 - 1.0
-        nu = k * np.arctan(np.sqrt(m21) / k) - np.arctan(np.sqrt(m21))
-    return np.where(np.isinf(mach), nu_max(gamma), nu)
+        r = np.sqrt(mach * mach - 1.0)
+        nu = k * np.arctan(r / k) - np.arctan(r)
+    inf = np.isinf(mach)
+    return np.where(inf, nu_max(gamma), nu) if inf.any() else nu
 
 
 def inverse_prandtl_meyer(nu, gamma: float = 1.4) -> np.ndarray:
@@ -213,7 +218,7 @@ def inverse_prandtl_meyer(nu, gamma: float = 1.4) -> np.ndarray:
     y = (nu_c / numax) ** (2.0 / 3.0)
     m = (1.0 + 1.3604 * y + 0.0962 * y**2 - 0.5127 * y**3) / (1.0 - 0.6722 * y - 0.3278 * y**2)
     lnm = np.log(np.maximum(m, 1.0 + 1e-12))
-    for _ in range(3):  # Hall is within 5e-4; three Newton steps reach rounding
+    for _ in range(2):  # Hall is within 5e-4; two Newton steps reach rounding (4e-14)
         mm = np.exp(lnm)
         f = prandtl_meyer(mm, gamma) - nu_c
         dfdln = np.sqrt(np.maximum(mm**2 - 1.0, 1e-300)) / (1.0 + (gamma - 1.0) / 2.0 * mm**2)
@@ -279,13 +284,21 @@ def turn(mach, pressure, temperature, theta, gamma: float = 1.4):
     if not (np.isfinite(pressure).all() and np.isfinite(temperature).all() and np.isfinite(theta).all()):
         _check_finite(pressure, temperature, theta)
     vac = np.isinf(mach)
-    _check_supersonic(np.where(vac, 2.0, mach))
+    any_vac = vac.any()
+    _check_supersonic(np.where(vac, 2.0, mach) if any_vac else mach)
+    if not any_vac:  # every point one kind of turn (most panels): no masked copies
+        if (theta > NO_TURN).all():
+            s = oblique_shock(mach, theta, gamma, check=False, with_beta=False)
+            return s["mach2"], pressure * s["p_ratio"], temperature * s["t_ratio"]
+        if (theta < -NO_TURN).all():
+            e = expansion(mach, theta, gamma, check=False)
+            return e["mach2"], pressure * e["p_ratio"], temperature * e["t_ratio"]
     m_out = mach.copy()
     p_out = pressure.copy()
     t_out = temperature.copy()
     comp = (theta > NO_TURN) & ~vac
     if np.any(comp):
-        s = oblique_shock(mach[comp], theta[comp], gamma, check=False)
+        s = oblique_shock(mach[comp], theta[comp], gamma, check=False, with_beta=False)
         m_out[comp] = s["mach2"]
         p_out[comp] = pressure[comp] * s["p_ratio"]
         t_out[comp] = temperature[comp] * s["t_ratio"]
@@ -372,7 +385,7 @@ def _turn_one(m: float, p: float, t: float, theta: float, gamma: float) -> tuple
         y = (nu2 / numax) ** (2.0 / 3.0)
         mm = (1.0 + 1.3604 * y + 0.0962 * y**2 - 0.5127 * y**3) / (1.0 - 0.6722 * y - 0.3278 * y**2)
         lnm = math.log(max(mm, 1.0 + 1e-12))
-        for _ in range(3):
+        for _ in range(2):
             mm = math.exp(lnm)
             f = nu(mm) - nu2
             dfdln = math.sqrt(max(mm * mm - 1.0, 1e-300)) / (1.0 + (g - 1.0) / 2.0 * mm * mm)
