@@ -33,6 +33,7 @@ stages.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import ClassVar
 
@@ -246,8 +247,8 @@ class Dynamics:
                 return False
         if lim.mach is not None:
             atm = self.aero.atmosphere
-            _, phi = atm.ratios(np.array([z]))
-            mach = v / (atm.a_sl * float(np.sqrt(phi[0])))
+            _, phi = atm.ratios_scalar(z)
+            mach = v / (atm.a_sl * math.sqrt(phi))
             if not lim.mach[0] <= mach <= lim.mach[1]:
                 return False
         return True

@@ -101,6 +101,12 @@ class Atmosphere:
         zf = float(z.reshape(-1)[0])
         if not self.z_min_ft <= zf <= self.z_max_ft:
             check_range(z, "altitude_ft", self.z_min_ft, self.z_max_ft, "ft")
+        delta, phi = self.ratios_scalar(zf)
+        shape = z.shape
+        return np.full(shape, delta), np.full(shape, phi)
+
+    def ratios_scalar(self, zf: float) -> tuple[float, float]:
+        """δ and φ at one altitude [ft] inside the range, as floats (no checks)."""
         h_km = self.earth_radius_ft * zf / (self.earth_radius_ft + zf) / _FT_PER_KM
         i = min(max(bisect.bisect_right(_H_BASE_LIST, h_km) - 1, 0), len(_H_BASE_LIST) - 1)
         dh = h_km - _H_BASE_LIST[i]
@@ -110,8 +116,7 @@ class Atmosphere:
             delta = _P_BASE_LIST[i] * math.exp(-_GMR_K_PER_KM * dh / t_b)
         else:
             delta = _P_BASE_LIST[i] * (t_b / temp) ** (_GMR_K_PER_KM / lapse)
-        shape = z.shape
-        return np.full(shape, delta), np.full(shape, temp / _T_SL_K)
+        return delta, temp / _T_SL_K
 
     def __call__(self, altitude_ft) -> dict[str, np.ndarray]:
         """Every atmospheric quantity at a geometric altitude [ft].

@@ -64,6 +64,13 @@ _SMALL_BYTES = 128 << 10
 _HUGE_BYTES = 4 << 20
 
 
+def _one_float_each(inputs) -> bool:
+    """Every input a float64 ndarray holding exactly one value, all of one shape."""
+    shape = getattr(inputs[0], "shape", None)
+    return all(isinstance(x, np.ndarray) and x.dtype == np.float64 and x.size == 1 and x.shape == shape
+               for x in inputs)
+
+
 def prepare_inputs(
     inputs: Sequence,
     domains: np.ndarray,
@@ -81,6 +88,19 @@ def prepare_inputs(
     something harmless there before writing NaN.
     """
     d = len(domains)
+    if outside in ("raise", "extrapolate") and len(inputs) == d and _one_float_each(inputs):
+        # one point (a trajectory node): the same checks in scalar arithmetic
+        for j, x in enumerate(inputs):
+            v = float(x.reshape(-1)[0])
+            if not math.isfinite(v):
+                break
+            if outside == "raise":
+                a, b = float(domains[j, 0]), float(domains[j, 1])
+                slack = DOMAIN_SLACK * (b - a)
+                if not a - slack <= v <= b + slack:
+                    break
+        else:
+            return [x.reshape(1) for x in inputs], inputs[0].shape, None
     if outside not in OUTSIDE_POLICIES:
         raise InputError(f"outside must be one of {OUTSIDE_POLICIES}, got {outside!r}")
     if len(inputs) != d:
