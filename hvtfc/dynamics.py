@@ -242,9 +242,9 @@ class Dynamics:
             return False
         if lim.velocity is not None and not lim.velocity[0] <= v <= lim.velocity[1]:
             return False
-        if lim.elevon is not None and self.control_names == ("elevon",):
-            if not lim.elevon[0] <= float(u[0]) <= lim.elevon[1]:
-                return False
+        if (lim.elevon is not None and self.control_names == ("elevon",)
+                and not lim.elevon[0] <= float(u[0]) <= lim.elevon[1]):
+            return False
         if lim.mach is not None:
             atm = self.aero.atmosphere
             _, phi = atm.ratios_scalar(z)
