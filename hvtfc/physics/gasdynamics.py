@@ -394,3 +394,45 @@ def _turn_one(m: float, p: float, t: float, theta: float, gamma: float) -> tuple
         t_ratio = (1.0 + (g - 1.0) / 2.0 * m * m) / (1.0 + (g - 1.0) / 2.0 * m_out * m_out)
         return m_out, p * t_ratio ** (g / (g - 1.0)), t * t_ratio
     return m, p, t
+
+
+def pressure_and_slope(mach, pressure, theta, gamma: float = 1.4):
+    """P₂ after turning (M, P) by θ [rad], and dP₂/dθ [P per rad] (both arrays, vectorised).
+
+    The slope is analytic: for a shock, dP₂/dθ = P · 2γ/(γ+1) · M² · dx/dθ with
+    x = sin²β and dθ/dx from the θ-β-M relation; for an expansion,
+    dP₂/dθ = γ P₂ M₂ / (B(M₂) ν'(M₂)); a stream at vacuum has none. At θ = 0
+    both sides meet the linear value γ M² P / √(M² − 1). Inputs must already
+    be checked (supersonic, attached); this is the trim iteration's kernel.
+    """
+    mach, pressure, theta = np.broadcast_arrays(np.asarray(mach, float), np.asarray(pressure, float),
+                                                np.asarray(theta, float))
+    g = gamma
+    m2 = mach * mach
+    p2 = pressure.copy()
+    slope = g * m2 * pressure / np.sqrt(m2 - 1.0)  # θ = 0 (and |θ| below NO_TURN)
+    comp = theta > NO_TURN
+    if comp.any():
+        mc, tc, pc = m2[comp], theta[comp], pressure[comp]
+        x, _ = _weak_sin2beta(mc, tc, g)
+        cot = np.sqrt(np.maximum((1.0 - x) / x, 1e-300))
+        mx1 = mc * x - 1.0
+        u = 2.0 * cot * mx1
+        w = (g + 1.0 - 2.0 * x) * mc + 2.0
+        du = 2.0 * mc * cot - mx1 / (x * x * cot)
+        dtheta_dx = (du * w + 2.0 * mc * u) / (w * w + u * u)
+        p2[comp] = pc * (1.0 + 2.0 * g / (g + 1.0) * (mc * x - 1.0))
+        slope[comp] = pc * 2.0 * g / (g + 1.0) * mc / dtheta_dx
+    exp = theta < -NO_TURN
+    if exp.any():
+        me, te, pe = mach[exp], theta[exp], pressure[exp]
+        m_out = inverse_prandtl_meyer(prandtl_meyer(me, g) - te, g)
+        vac = np.isinf(m_out)
+        mo = np.where(vac, 2.0, m_out)
+        b1 = 1.0 + (g - 1.0) / 2.0 * me * me
+        b2 = 1.0 + (g - 1.0) / 2.0 * mo * mo
+        pe2 = np.where(vac, 0.0, pe * (b1 / b2) ** (g / (g - 1.0)))
+        dnu = np.sqrt(mo * mo - 1.0) / (mo * b2)  # dν/dM at M₂
+        p2[exp] = pe2
+        slope[exp] = np.where(vac, 0.0, g * pe2 * mo / (b2 * dnu))
+    return p2, slope

@@ -82,8 +82,9 @@ def trim(
     body = body_panels(vehicle, mach, alpha, p_inf, t_inf, gamma)
     lim = vehicle.elevon_limit
 
-    def residual(d):
-        return body["moment"] + elevon_forces(vehicle, mach, alpha, d, p_inf, t_inf, gamma)["moment"]
+    def residual_at(d, rows):
+        return body["moment"][rows] + elevon_forces(
+            vehicle, mach[rows], alpha[rows], d, p_inf[rows], t_inf[rows], gamma)["moment"]
 
     if mach.size == 1:  # one condition (a trajectory node): the same iteration in floats
         x, ok = _illinois_one(vehicle, float(mach.flat[0]), float(alpha.flat[0]), float(p_inf.flat[0]),
@@ -95,7 +96,12 @@ def trim(
                 f"within the elevon limits ±{lim:g} rad"
             )
     else:
-        x, ok = _illinois(residual, lim, xtol, max_iter, strict, mach, alpha)
+        x, ok = _newton(vehicle, mach, alpha, p_inf, body["moment"], gamma, xtol)
+        if not ok.all():  # near the limits, untrimmable, or slow: the bracketing iteration decides
+            redo = ~ok
+            xr, okr = _illinois(
+                lambda d: residual_at(d, redo), lim, xtol, max_iter, strict, mach[redo], alpha[redo])
+            x[redo], ok[redo] = xr, okr
     elevon = np.where(ok, x, np.nan)
     e = elevon_forces(vehicle, mach, alpha, np.where(ok, elevon, 0.0), p_inf, t_inf, gamma)
     lift, drag = lift_drag(body["fx"] + e["fx"], body["fz"] + e["fz"], alpha)
@@ -110,6 +116,37 @@ def trim(
         t_ratio_lower=body["t_lower"] / t_inf,
         moment_residual=(body["moment"] + e["moment"]) * nan,
     )
+
+
+def _newton(vehicle, mach, alpha, p_inf, body_moment, gamma, xtol, iterations: int = 8):
+    """Newton on the elevon deflection with the analytic slope of the elevon moment.
+
+    Starts mid-range and stays inside the limits; returns (δe, converged mask).
+    Points that do not converge inside the limits within ``iterations`` are
+    left to the bracketing iteration.
+    """
+    from hvtfc.physics.gasdynamics import pressure_and_slope
+
+    lim = vehicle.elevon_limit
+    xe, ze = vehicle.arms()["elevon"]
+    chord = vehicle.elevon_chord
+    d = np.full(mach.shape, 0.5 * lim)
+    done = np.zeros(mach.shape, dtype=bool)
+    for _ in range(iterations):
+        pu, su = pressure_and_slope(mach, p_inf, -d - alpha, gamma)
+        pl, sl = pressure_and_slope(mach, p_inf, d + alpha, gamma)
+        dp = (pu - pl) * chord
+        ddp = (-su - sl) * chord
+        sd, cd = np.sin(d), np.cos(d)
+        f = body_moment + dp * (ze * sd - xe * cd)
+        fp = ddp * (ze * sd - xe * cd) + dp * (ze * cd + xe * sd)
+        step = np.divide(f, fp, out=np.zeros_like(f), where=fp != 0)
+        d_new = np.clip(d - step, -lim, lim)
+        done = np.abs(d_new - d) <= xtol
+        d = d_new
+        if done.all():
+            break
+    return d, done & (np.abs(d) < lim)
 
 
 def _illinois(residual, lim, xtol, max_iter, strict, mach, alpha):

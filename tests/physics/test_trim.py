@@ -50,3 +50,27 @@ def test_stable_and_unstable_variants(vehicle, unstable_vehicle):
     a = np.array([0.0, 0.05, 0.1])
     assert np.all(static_margin_sign(vehicle, m, a) < 0)
     assert np.all(static_margin_sign(unstable_vehicle, m, a) > 0)
+
+
+def test_newton_and_bracketing_paths_agree(vehicle):
+    """Arrays trim by Newton (analytic elevon slope), one condition by scalar Illinois: same roots."""
+    rng = np.random.default_rng(11)
+    m = rng.uniform(3, 7, 300)
+    a = rng.uniform(-0.21, 0.21, 300)
+    arr = trim(vehicle, m, a)
+    one = np.array([trim(vehicle, np.array([mi]), np.array([ai])).elevon[0] for mi, ai in zip(m, a)])
+    assert np.array_equal(np.isnan(one), np.isnan(arr.elevon))
+    np.testing.assert_allclose(arr.elevon, one, atol=1e-12)
+
+
+def test_pressure_slope_matches_differences():
+    from hvtfc.physics.gasdynamics import pressure_and_slope, turn
+
+    rng = np.random.default_rng(2)
+    m = rng.uniform(2.0, 8.0, 500)
+    th = rng.uniform(-0.4, 0.4, 500)
+    p, s = pressure_and_slope(m, 1.0, th)
+    np.testing.assert_allclose(p, turn(m, 1.0, 1.0, th)[1], rtol=1e-13)
+    h = 1e-6
+    fd = (pressure_and_slope(m, 1.0, th + h)[0] - pressure_and_slope(m, 1.0, th - h)[0]) / (2 * h)
+    np.testing.assert_allclose(s, fd, rtol=1e-7, atol=1e-9)
