@@ -31,10 +31,11 @@ test: venv
 	$(MAKE) --no-print-directory smoke
 	HVTFC_SMOKE_ARTIFACTS=$(abspath $(ART))/smoke $(BIN)/python -m pytest -q
 
-# The pipeline, wired by artifact files. Every stage is FORCE'd: hvtfc itself
-# decides from the stage keys (config sections, input keys, version) whether
-# the artifact on disk is current, so a run with nothing changed reports every
-# stage as cached, and one changed config value reruns only what depends on it.
+# The pipeline, wired by artifact files. Every target is FORCE'd, so make only
+# orders the stages and never skips one on file times: hvtfc decides from the
+# stage keys (config sections, input keys, version) whether the artifact on
+# disk is current. A run with nothing changed reports every stage as cached;
+# one changed config value reruns only the stages that depend on it.
 reproduce: $(ART)/report.h5
 
 smoke:
@@ -42,19 +43,19 @@ smoke:
 
 $(ART)/mesh.h5: FORCE | venv
 	$(RUN) build-mesh
-$(ART)/xi.h5: $(ART)/mesh.h5
+$(ART)/xi.h5: $(ART)/mesh.h5 FORCE
 	$(RUN) fit-xi
 $(ART)/lookup.h5: FORCE | venv
 	$(RUN) build-lookup
-$(ART)/compare.h5: $(ART)/xi.h5 $(ART)/lookup.h5
+$(ART)/compare.h5: $(ART)/xi.h5 $(ART)/lookup.h5 FORCE
 	$(RUN) compare
-$(ART)/trajectories.h5: $(ART)/xi.h5 $(ART)/lookup.h5
+$(ART)/trajectories.h5: $(ART)/xi.h5 $(ART)/lookup.h5 FORCE
 	$(RUN) simulate
-$(ART)/ocp.h5: $(ART)/xi.h5
+$(ART)/ocp.h5: $(ART)/xi.h5 FORCE
 	$(RUN) solve-ocp
 $(ART)/carleman.h5: FORCE | venv
 	$(RUN) carleman
-$(ART)/report.h5: $(ART)/compare.h5 $(ART)/trajectories.h5 $(ART)/ocp.h5 $(ART)/carleman.h5
+$(ART)/report.h5: $(ART)/compare.h5 $(ART)/trajectories.h5 $(ART)/ocp.h5 $(ART)/carleman.h5 FORCE
 	$(RUN) report
 
 status: venv
