@@ -318,6 +318,35 @@ def _flight_path(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return np.cos(gam), np.sin(gam)
 
 
+def _point_mass_rates(xdot, x, q, c, s, lift, drag, m, g) -> None:
+    """The five rates both models share (x, z, θ, α, v), written into ``xdot``."""
+    v = x[:, IV]
+    xdot[:, IX] = v * c
+    xdot[:, IZ] = v * s
+    xdot[:, ITHETA] = q
+    xdot[:, IALPHA] = (g * c - lift / m) / v + q
+    xdot[:, IV] = -drag / m - g * s
+
+
+def _point_mass_jacobian(fx, x, c, s, lift, jl, jd, m, g) -> None:
+    """Their state partials, given the aero partials ``jl``, ``jd`` (axis 0: z, v, α, …)."""
+    v = x[:, IV]
+    fx[:, IX, ITHETA] = -v * s
+    fx[:, IX, IALPHA] = v * s
+    fx[:, IX, IV] = c
+    fx[:, IZ, ITHETA] = v * c
+    fx[:, IZ, IALPHA] = -v * c
+    fx[:, IZ, IV] = s
+    fx[:, IALPHA, IZ] = -jl[0] / (m * v)
+    fx[:, IALPHA, ITHETA] = -g * s / v
+    fx[:, IALPHA, IALPHA] = g * s / v - jl[2] / (m * v)
+    fx[:, IALPHA, IV] = -(g * c - lift / m) / v**2 - jl[1] / (m * v)
+    fx[:, IV, IZ] = -jd[0] / m
+    fx[:, IV, ITHETA] = -g * c
+    fx[:, IV, IALPHA] = g * c - jd[2] / m
+    fx[:, IV, IV] = -jd[1] / m
+
+
 @dataclass(frozen=True)
 class FullState(Dynamics):
     """Full-state model (eq. 2.1): state (x [ft], z [ft], θ [rad], α [rad], v [ft/s], Q [rad/s]),
@@ -342,11 +371,7 @@ class FullState(Dynamics):
         a = self.aero.full(z, v, alpha, de, derivatives=derivatives)
         lift, drag, mom = (np.asarray(a[k], dtype=float) for k in ("lift", "drag", "moment"))
         xdot = np.empty_like(x)
-        xdot[:, IX] = v * c
-        xdot[:, IZ] = v * s
-        xdot[:, ITHETA] = q
-        xdot[:, IALPHA] = (g * c - lift / m) / v + q
-        xdot[:, IV] = -drag / m - g * s
+        _point_mass_rates(xdot, x, q, c, s, lift, drag, m, g)
         xdot[:, IQ] = mom / iyy
         if not derivatives:
             return Evaluation(xdot, a)
@@ -355,22 +380,9 @@ class FullState(Dynamics):
         fu = np.zeros((b, 6, 1))
         jl, jd, jm = (np.asarray(a.jac[k], dtype=float) for k in ("lift", "drag", "moment"))
         # aero jac axis 0: altitude, velocity, alpha, elevon
-        fx[:, IX, ITHETA] = -v * s
-        fx[:, IX, IALPHA] = v * s
-        fx[:, IX, IV] = c
-        fx[:, IZ, ITHETA] = v * c
-        fx[:, IZ, IALPHA] = -v * c
-        fx[:, IZ, IV] = s
+        _point_mass_jacobian(fx, x, c, s, lift, jl, jd, m, g)
         fx[:, ITHETA, IQ] = 1.0
-        fx[:, IALPHA, IZ] = -jl[0] / (m * v)
-        fx[:, IALPHA, ITHETA] = -g * s / v
-        fx[:, IALPHA, IALPHA] = g * s / v - jl[2] / (m * v)
-        fx[:, IALPHA, IV] = -(g * c - lift / m) / v**2 - jl[1] / (m * v)
         fx[:, IALPHA, IQ] = 1.0
-        fx[:, IV, IZ] = -jd[0] / m
-        fx[:, IV, ITHETA] = -g * c
-        fx[:, IV, IALPHA] = g * c - jd[2] / m
-        fx[:, IV, IV] = -jd[1] / m
         fx[:, IQ, IZ] = jm[0] / iyy
         fx[:, IQ, IALPHA] = jm[2] / iyy
         fx[:, IQ, IV] = jm[1] / iyy
@@ -402,11 +414,7 @@ class ZeroMoment(Dynamics):
         a = self.aero.trimmed(z, v, alpha, derivatives=derivatives)
         lift, drag = (np.asarray(a[k], dtype=float) for k in ("lift", "drag"))
         xdot = np.empty_like(x)
-        xdot[:, IX] = v * c
-        xdot[:, IZ] = v * s
-        xdot[:, ITHETA] = q
-        xdot[:, IALPHA] = (g * c - lift / m) / v + q
-        xdot[:, IV] = -drag / m - g * s
+        _point_mass_rates(xdot, x, q, c, s, lift, drag, m, g)
         if not derivatives:
             return Evaluation(xdot, a)
         b = x.shape[0]
@@ -414,20 +422,7 @@ class ZeroMoment(Dynamics):
         fu = np.zeros((b, 5, 1))
         jl, jd = (np.asarray(a.jac[k], dtype=float) for k in ("lift", "drag"))
         # aero jac axis 0: altitude, velocity, alpha
-        fx[:, IX, ITHETA] = -v * s
-        fx[:, IX, IALPHA] = v * s
-        fx[:, IX, IV] = c
-        fx[:, IZ, ITHETA] = v * c
-        fx[:, IZ, IALPHA] = -v * c
-        fx[:, IZ, IV] = s
-        fx[:, IALPHA, IZ] = -jl[0] / (m * v)
-        fx[:, IALPHA, ITHETA] = -g * s / v
-        fx[:, IALPHA, IALPHA] = g * s / v - jl[2] / (m * v)
-        fx[:, IALPHA, IV] = -(g * c - lift / m) / v**2 - jl[1] / (m * v)
-        fx[:, IV, IZ] = -jd[0] / m
-        fx[:, IV, ITHETA] = -g * c
-        fx[:, IV, IALPHA] = g * c - jd[2] / m
-        fx[:, IV, IV] = -jd[1] / m
+        _point_mass_jacobian(fx, x, c, s, lift, jl, jd, m, g)
         fu[:, ITHETA, 0] = 1.0
         fu[:, IALPHA, 0] = 1.0
         return Evaluation(xdot, a, fx, fu)
