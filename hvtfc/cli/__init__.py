@@ -48,15 +48,16 @@ def _global(
     s._config = None
 
 
-# Command modules register themselves on import.
-from hvtfc.cli import aero_cmd  # noqa: F401
-
-for _mod in ("surrogates_cmd", "simulate_cmd", "ocp_cmd", "carleman_cmd", "report_cmd", "pipeline_cmd"):
-    try:
-        __import__(f"hvtfc.cli.{_mod}")
-    except ModuleNotFoundError as _exc:  # a command module not written yet
-        if _exc.name != f"hvtfc.cli.{_mod}":
-            raise
+# Command modules register themselves on import, in the order --help lists them.
+from hvtfc.cli import (  # noqa: F401
+    aero_cmd,
+    carleman_cmd,
+    ocp_cmd,
+    pipeline_cmd,
+    report_cmd,
+    simulate_cmd,
+    surrogates_cmd,
+)
 
 
 def main() -> None:

@@ -27,7 +27,7 @@ def carleman(
     json_out: bool = typer.Option(False, "--json", help="Print the table as JSON."),
     repeats: int = typer.Option(None, "--repeats", help="Solves per problem; the fastest time is reported [default: 3]."),
 ):
-    """Appendix: eq. A.7 by DPIP on the original system and its Carleman embeddings (A.3, A.4, A.6)."""
+    """The appendix: the scalar OCP (A.7) by DPIP, original and Carleman-embedded (A.3, A.4, A.6)."""
     options = {}
     if repeats is not None:
         if not 1 <= repeats <= 100:

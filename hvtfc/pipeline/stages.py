@@ -12,11 +12,7 @@ from hvtfc.pipeline.stage import ORDER, REGISTRY
 MODULES = ("stages_surrogates", "stages_simulate", "stages_ocp", "stages_carleman", "stages_report")
 
 for _name in MODULES[1:]:
-    try:
-        __import__(f"hvtfc.pipeline.{_name}")
-    except ModuleNotFoundError as _exc:  # a stage module not written yet
-        if _exc.name != f"hvtfc.pipeline.{_name}":
-            raise
+    __import__(f"hvtfc.pipeline.{_name}")
 
 _RANK = {f"hvtfc.pipeline.{m}": i for i, m in enumerate(MODULES)}
 ORDER.sort(key=lambda n: _RANK.get(REGISTRY[n].func.__module__, len(_RANK)))  # stable: in place
