@@ -199,6 +199,11 @@ class TFCSurrogate:
         setattr_(self, "input_names", in_names)
         setattr_(self, "fit_residual_max", rmax)
         setattr_(self, "fit_residual_rms", rrms)
+        # derived once (not fields): the scale factors and ξ as a (∏N, n_out) matrix
+        scale = 2.0 / (domains[:, 1] - domains[:, 0])
+        scale.setflags(write=False)
+        setattr_(self, "_scale", scale)
+        setattr_(self, "_xi_t", np.ascontiguousarray(xi.reshape(n_out, -1).T))
 
     # ------------------------------------------------------------------ sizes
     @property
@@ -224,7 +229,7 @@ class TFCSurrogate:
     @property
     def scale(self) -> np.ndarray:
         """Domain scale factors c_j = 2 / (b_j − a_j) (1 / input units), eq. 3.2."""
-        return 2.0 / (self.domains[:, 1] - self.domains[:, 0])
+        return self._scale
 
     # ---------------------------------------------------------------- fitting
     @classmethod
@@ -376,7 +381,7 @@ class TFCSurrogate:
                 rows.append(_legendre_rows_one(float((x[j][0] - a) * c - 1.0), basis[j], order))
             else:
                 rows.append(legendre_rows((x[j] - a) * c - 1.0, basis[j], order))  # (order+1, N_j, P)
-        xi_t = self.xi.reshape(n_out, -1).T  # (∏N, n_out)
+        xi_t = self._xi_t  # (∏N, n_out)
 
         def product(orders) -> np.ndarray:
             phi = rows[0][orders[0]].T  # (P, N_1)
