@@ -70,5 +70,5 @@ lint: venv
 	$(BIN)/ruff check hvtfc tests benchmarks
 
 clean:
-	find $(ART) -mindepth 1 ! -name README.md -exec rm -rf {} +
+	find $(ART) -mindepth 1 -maxdepth 1 ! -name README.md -exec rm -rf {} +
 	rm -rf .pytest_cache .hypothesis
