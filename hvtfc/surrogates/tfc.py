@@ -204,6 +204,12 @@ class TFCSurrogate:
         scale.setflags(write=False)
         setattr_(self, "_scale", scale)
         setattr_(self, "_xi_t", np.ascontiguousarray(xi.reshape(n_out, -1).T))
+        # the point kernel's per-axis (a, c, lower, upper) as floats; lower/upper include the slack
+        width = domains[:, 1] - domains[:, 0]
+        setattr_(self, "_point_axes", tuple(
+            (float(a), float(c), float(a - DOMAIN_SLACK * w), float(b + DOMAIN_SLACK * w), int(n))
+            for (a, b), c, w, n in zip(domains, scale, width, basis, strict=True)
+        ))
 
     # ------------------------------------------------------------------ sizes
     @property
@@ -364,6 +370,26 @@ class TFCSurrogate:
     def __call__(self, *inputs, derivatives: int = 0, outside: str | None = None):
         """Same as :meth:`evaluate`."""
         return self.evaluate(*inputs, derivatives=derivatives, outside=outside)
+
+    def evaluate_point(self, *values: float) -> np.ndarray:
+        """Values ``(n_outputs,)`` at one point given as d Python floats (physical units).
+
+        The kernel of single trajectories and of the optimal control rollouts:
+        the Legendre rows in scalar arithmetic, then ξ contracted one axis at a
+        time by d small vector-matrix products. A point that is not finite, or
+        outside the domain under the ``raise`` or ``nan`` policy, goes through
+        :meth:`evaluate`, so errors and NaNs are exactly the array path's.
+        """
+        axes = self._point_axes
+        if len(values) != len(axes):
+            return self.evaluate(*values)  # raises the wrong-count InputError
+        strict = self.outside != "extrapolate"
+        acc = self._xi_t
+        for (a, c, lo, hi, n), v in zip(axes, values):
+            if not (lo <= v <= hi) and (strict or not math.isfinite(v)):
+                return self.evaluate(*(np.array([float(x)]) for x in values))[:, 0]
+            acc = _legendre_list(float((v - a) * c - 1.0), n) @ acc.reshape(n, -1)
+        return acc
 
     def _evaluate_small(self, x: list[np.ndarray], order: int) -> tuple[np.ndarray, ...]:
         """The same result for a handful of points (a trajectory's single node).
@@ -595,6 +621,16 @@ def _khatri_rao(mats: list[np.ndarray], bufs: Sequence[np.ndarray], c: int) -> n
         np.multiply(acc[:, None, :], m[None, :, :], out=dest)
         acc = dest.reshape(size, c)
     return acc
+
+
+def _legendre_list(z: float, n: int) -> np.ndarray:
+    """P_0(z) … P_{n-1}(z) at one point (Bonnet's recurrence in scalar arithmetic)."""
+    v = [1.0, z][:n]
+    p0, p1 = 1.0, z
+    for k in range(1, n - 1):
+        p0, p1 = p1, ((2 * k + 1) * z * p1 - k * p0) / (k + 1)
+        v.append(p1)
+    return np.array(v)
 
 
 def _legendre_rows_one(z: float, n: int, order: int) -> np.ndarray:

@@ -108,6 +108,38 @@ def test_evaluate_equals_legval3d(n_points):
         )
 
 
+@pytest.mark.parametrize("basis", [(1,), (5,), (4, 3), (6, 5, 4), (3, 4, 2, 3), (2, 1, 3)])
+def test_point_kernel_equals_numpy_legendre(basis):
+    """evaluate_point (one point as floats) is the same polynomial as numpy's legvalNd."""
+    d = len(basis)
+    domains = np.array([[-1.0, 2.0], [0.0, 5.0], [3.0, 7.0], [-0.2, 0.2]])[:d]
+    xi = np.random.default_rng(11 + d).standard_normal((3,) + basis)
+    model = TFCSurrogate(domains, basis, xi)
+    X = np.array(_random_points(domains, 40, seed=12))  # (d, 40)
+    U = np.array(_unit(X, domains))
+    for i in range(X.shape[1]):
+        got = model.evaluate_point(*X[:, i].tolist())
+        assert got.shape == (3,)
+        ref = xi
+        for j in range(d):  # contract each axis with numpy's Legendre values P_0..P_{N-1}
+            ref = np.tensordot(ref, npleg.legvander(U[j, i : i + 1], basis[j] - 1)[0], axes=([1], [0]))
+        np.testing.assert_allclose(got, ref, rtol=0, atol=1e-13 * max(1.0, np.abs(ref).max()))
+
+
+def test_point_kernel_outside_and_non_finite_are_the_array_paths(named_model):
+    with pytest.raises(DomainError, match=r"'alpha' = 0\.3 at index \(0,\)"):
+        named_model.evaluate_point(5.0, 0.3, 0.0)
+    for bad in (np.nan, np.inf):
+        with pytest.raises(InputError, match="'mach'"):
+            named_model.evaluate_point(bad, 0.0, 0.0)
+    nan_model = TFCSurrogate.from_arrays({**named_model.to_arrays(), "outside": "nan"})
+    assert np.isnan(nan_model.evaluate_point(8.0, 0.0, 0.0)).all()
+    ext = TFCSurrogate.from_arrays({**named_model.to_arrays(), "outside": "extrapolate"})
+    np.testing.assert_allclose(ext.evaluate_point(7.5, 0.25, 0.05), _poly(7.5, 0.25, 0.05), rtol=1e-9)
+    with pytest.raises(InputError, match="expected 3 inputs"):
+        named_model.evaluate_point(5.0, 0.0)
+
+
 @pytest.mark.parametrize("basis", [(5,), (4, 3), (6, 5, 4), (3, 4, 2, 3)])
 def test_blocked_evaluation_equals_single_block(monkeypatch, basis):
     """Blocks of points (a small workspace) give the same numbers as one block."""
