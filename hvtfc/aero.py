@@ -120,6 +120,21 @@ class AeroModel:
         )
         return self._trimmed(z, v, a, derivatives)
 
+    # -- one condition as floats (single trajectories, OCP rollouts) ----------
+    def point_full(self, z: float, v: float, alpha: float, elevon: float) -> tuple[float, ...]:
+        """(lift, drag, moment, T_max, Mach) at one condition, as floats (units of :meth:`full`).
+
+        Models with a scalar kernel override this; the default goes through
+        :meth:`full` with one-element arrays. Raises what :meth:`full` raises.
+        """
+        a = self.full(np.array([z]), np.array([v]), np.array([alpha]), np.array([elevon]))
+        return tuple(float(np.reshape(a[k], -1)[0]) for k in FULL_OUTPUTS) + (float(np.reshape(a.mach, -1)[0]),)
+
+    def point_trimmed(self, z: float, v: float, alpha: float) -> tuple[float, ...]:
+        """(lift, drag, δe_trim, T_max, Mach) at one condition, as floats (see :meth:`point_full`)."""
+        a = self.trimmed(np.array([z]), np.array([v]), np.array([alpha]))
+        return tuple(float(np.reshape(a[k], -1)[0]) for k in TRIM_OUTPUTS) + (float(np.reshape(a.mach, -1)[0]),)
+
     # -- shared numerical differentiation -------------------------------------
     def _fd_bounds(self) -> list[tuple[float, float]]:
         """Per input (altitude, velocity, alpha, elevon) the interval the differences stay in."""

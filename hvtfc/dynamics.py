@@ -259,6 +259,31 @@ class Dynamics:
         if bad.any():
             raise DomainError(f"{self.name} model: {reasons[0]}")
 
+    # -- one state as floats (single trajectories, OCP rollouts) -------------
+    def rates_one(self, x, u: float) -> tuple[list[float], tuple[float, float, float]]:
+        """ẋ at one state (a sequence of n floats) and control ``u`` [the control's unit].
+
+        The scalar kernel behind single-trajectory integration and the OCP
+        rollouts: the aero model's ``point_*`` values and the same equations
+        in float arithmetic. Returns (ẋ as a list, (δe [rad], T_max [R], Mach)).
+        Raises what the aero model raises.
+        """
+        raise NotImplementedError
+
+    def rk4_one(self, x, u: float, dt: float) -> tuple[list[float], tuple[float, float, float]]:
+        """One RK4 step of ``dt`` [s] from one state (floats), with the outputs at its start.
+
+        The same arithmetic, in the same order, as :meth:`rk4_step`.
+        """
+        half = 0.5 * dt
+        k1, out = self.rates_one(x, u)
+        k2, _ = self.rates_one([a + half * b for a, b in zip(x, k1)], u)
+        k3, _ = self.rates_one([a + half * b for a, b in zip(x, k2)], u)
+        k4, _ = self.rates_one([a + dt * b for a, b in zip(x, k3)], u)
+        sixth = dt / 6.0
+        xn = [a + sixth * (b + 2 * c + 2 * d + e) for a, b, c, d, e in zip(x, k1, k2, k3, k4)]
+        return xn, out
+
     def rk4_step(self, x, u, dt: float, jacobian: bool = False):
         """One classical RK4 step of ``dt`` [s] with the control held constant over it.
 
@@ -274,6 +299,9 @@ class Dynamics:
         """
         x2, u2, single = self._as_batch(x, u)
         if not jacobian:
+            if x2.shape[0] == 1 and self.m == 1:  # one state (a rollout): the scalar kernel
+                xn, _ = self.rk4_one(x2[0].tolist(), float(u2[0, 0]), dt)
+                return np.array(xn) if single else np.array([xn])
             out = rk4_states(self, x2, u2, dt)
             return out[0] if single else out
         b, n = x2.shape[0], self.n
@@ -394,6 +422,14 @@ class FullState(Dynamics):
     def _elevon(self, x, u, aero):
         return u[:, 0]
 
+    def rates_one(self, x, u):
+        _, z, theta, alpha, v, q = x
+        lift, drag, mom, t_max, mach = self.aero.point_full(z, v, alpha, u)
+        m, g = self.mass, self.g
+        gam = theta - alpha
+        c, s = math.cos(gam), math.sin(gam)
+        return [v * c, v * s, q, (g * c - lift / m) / v + q, -drag / m - g * s, mom / self.iyy], (u, t_max, mach)
+
 
 @dataclass(frozen=True)
 class ZeroMoment(Dynamics):
@@ -429,6 +465,14 @@ class ZeroMoment(Dynamics):
 
     def _elevon(self, x, u, aero):
         return aero["elevon"]
+
+    def rates_one(self, x, u):
+        _, z, theta, alpha, v = x
+        lift, drag, elevon, t_max, mach = self.aero.point_trimmed(z, v, alpha)
+        m, g = self.mass, self.g
+        gam = theta - alpha
+        c, s = math.cos(gam), math.sin(gam)
+        return [v * c, v * s, u, (g * c - lift / m) / v + u, -drag / m - g * s], (elevon, t_max, mach)
 
 
 MODELS = {"full-state": FullState, "zero-moment": ZeroMoment}

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from hvtfc.aero import AeroModel, AeroResult, DirectAero
-from hvtfc.dynamics import FullState, Limits, ZeroMoment, dynamics_from_config
+from hvtfc.dynamics import FullState, Limits, ZeroMoment, dynamics_from_config, rk4_states
 from hvtfc.errors import DomainError, InputError
 
 G = 32.174
@@ -134,6 +134,32 @@ def test_rhs_matches_the_equations(cfg, smooth):
     assert f[3] == pytest.approx((G * np.cos(gam) - t["lift"] / m) / x[4] + 0.003, rel=1e-14)
     out = zm.outputs(x[:5][None], [[0.003]])
     assert out["elevon"][0] == pytest.approx(float(t["elevon"]))
+
+
+@pytest.mark.parametrize("model", ["full-state", "zero-moment"])
+def test_scalar_kernel_equals_the_array_path(cfg, smooth, direct, model):
+    """rates_one / rk4_one (one state as floats) give the array path's numbers."""
+    for aero in (smooth, direct):
+        dyn = dynamics_from_config(cfg, model, aero)
+        x = np.array([10.0, 55000.0, 0.04, 0.02, 4800.0, 0.003])[: dyn.n]
+        u = 0.12 if model == "full-state" else 0.003
+        xdot, (elevon, t_max, mach) = dyn.rates_one(x.tolist(), u)
+        np.testing.assert_allclose(xdot, dyn.rhs(x, u), rtol=1e-14, atol=1e-300)
+        out = dyn.outputs(x[None], [[u]])
+        assert (elevon, t_max, mach) == pytest.approx(
+            (out["elevon"][0], out["t_max"][0], out["mach"][0]), rel=1e-14)
+        # rk4_step on one state takes the kernel; on a batch the array path
+        one = dyn.rk4_step(x, u, 0.2)
+        np.testing.assert_allclose(one, rk4_states(dyn, x[None], np.array([[u]]), 0.2)[0], rtol=1e-14)
+        np.testing.assert_allclose(dyn.rk4_step(x[None], [[u]], 0.2)[0], one, rtol=0)
+
+
+def test_scalar_kernel_raises_what_the_array_path_raises(cfg, direct):
+    dyn = dynamics_from_config(cfg, "zero-moment", direct)
+    with pytest.raises(DomainError, match="altitude"):
+        dyn.rates_one([0.0, -50.0, 0.0, 0.02, 4800.0], 0.0)
+    with pytest.raises(InputError, match="finite"):
+        dyn.rates_one([0.0, 50000.0, 0.0, float("nan"), 4800.0], 0.0)
 
 
 SCALE_FULL = np.array([1e3, 1e3, 1e-2, 1e-2, 1e2, 1e-2])

@@ -17,6 +17,7 @@ pipeline's artifacts.
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import numpy as np
@@ -116,6 +117,34 @@ class MachTFCAero(_Scaled):
                 ts * (dphidz * tr + phi * trg[0] * dmdz), ts * phi * trg[0] * dmdv, ts * phi * trg[1],
             ])
         return AeroResult(values, mach, jac)
+
+    # the scalar kernels: the same relations for one condition, in float arithmetic
+    def _point_freestream(self, z: float, v: float):
+        atm = self.atmosphere
+        if not atm.z_min_ft <= z <= atm.z_max_ft:
+            return None  # outside the atmosphere (or NaN): the array path raises
+        delta, phi = atm.ratios_scalar(z)
+        return delta, phi, v / (atm.a_sl * math.sqrt(phi))
+
+    def _point_tmax(self, t_ratios) -> float:
+        return t_ratios[2] if self.smooth_temperature else max(t_ratios[0], t_ratios[1])
+
+    def point_full(self, z, v, alpha, elevon):
+        fs = self._point_freestream(z, v)
+        if fs is None:
+            return super().point_full(z, v, alpha, elevon)
+        delta, phi, mach = fs
+        lift, drag, mom = self.full_tfc.evaluate_point(mach, alpha, elevon).tolist()
+        tr = self._point_tmax(self.temperature_tfc.evaluate_point(mach, alpha).tolist())
+        return delta * lift, delta * drag, delta * mom, phi * self.t_sl * tr, mach
+
+    def point_trimmed(self, z, v, alpha):
+        fs = self._point_freestream(z, v)
+        if fs is None:
+            return super().point_trimmed(z, v, alpha)
+        delta, phi, mach = fs
+        r = self.trimmed_tfc.evaluate_point(mach, alpha).tolist()
+        return delta * r[0], delta * r[1], r[2], phi * self.t_sl * self._point_tmax(r[3:]), mach
 
     def trimmed_hessian(self, z, v, alpha):
         """Second partials of trimmed lift, drag and T_max w.r.t. (z, v, α), by differencing the analytic Jacobian."""
