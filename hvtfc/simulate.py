@@ -28,6 +28,7 @@ and :func:`dispersion` (start-state dispersions in batch mode).
 from __future__ import annotations
 
 import ast
+import bisect
 import dataclasses
 import itertools
 import math
@@ -90,6 +91,15 @@ class Control:
         """Times in (t0, t1) where the control jumps (the adaptive integrator restarts there)."""
         return np.empty(0)
 
+    def one(self, t: float, x, t_hold: float | None = None) -> float | None:
+        """The control at one state (a sequence of floats) as a float.
+
+        None when the law does not give exactly one value there; the caller
+        then takes the array path, which says what is wrong.
+        """
+        u = np.asarray(self(t, np.asarray(x, dtype=float)[None, :], t_hold), dtype=float)
+        return float(u.reshape(-1)[0]) if u.size == 1 else None
+
 
 @dataclass(frozen=True)
 class TimeControl(Control):
@@ -102,6 +112,13 @@ class TimeControl(Control):
         b = np.shape(x)[0]
         val = np.asarray(self.func(float(t)), dtype=float).reshape(-1)
         return np.broadcast_to(val.reshape(1, -1), (b, val.size))
+
+    def one(self, t, x, t_hold=None):
+        val = self.func(float(t))
+        if isinstance(val, float):
+            return float(val)
+        val = np.asarray(val, dtype=float)
+        return float(val.reshape(-1)[0]) if val.size == 1 else None
 
 
 @dataclass(frozen=True)
@@ -138,6 +155,9 @@ class NodeControl(Control):
             raise InputError("control values must be finite")
         object.__setattr__(self, "t", t)
         object.__setattr__(self, "values", v)
+        # plain lists for the one-state path (bisect instead of searchsorted)
+        object.__setattr__(self, "_t_list", t.tolist())
+        object.__setattr__(self, "_v_list", v[:, 0].tolist())
 
     @property
     def m(self) -> int:  # type: ignore[override]
@@ -154,6 +174,15 @@ class NodeControl(Control):
     def __call__(self, t, x, t_hold=None):
         b = np.shape(x)[0]
         return np.broadcast_to(self.value(t, t_hold)[None, :], (b, self.m))
+
+    def one(self, t, x, t_hold=None):
+        if self.values.shape[1] != 1:
+            return None
+        if self.kind == "hold":
+            th = t if t_hold is None else t_hold
+            k = min(max(bisect.bisect_right(self._t_list, th) - 1, 0), len(self._t_list) - 2)
+            return self._v_list[k]
+        return float(np.interp(t, self.t, self.values[:, 0]))
 
     def breakpoints(self, t0, t1):
         inner = self.t[1:-1] if self.kind == "hold" else np.empty(0)
@@ -184,6 +213,11 @@ class AlphaFeedback(Control):
         a0 = np.interp(t, self.t, self.alpha_ref)
         de = de0 + self.gain * (np.asarray(x)[:, IALPHA] - a0)
         return np.clip(de, -self.limit, self.limit)[:, None]
+
+    def one(self, t, x, t_hold=None):
+        de = float(np.interp(t, self.t, self.elevon_ref)) + self.gain * (
+            float(x[IALPHA]) - float(np.interp(t, self.t, self.alpha_ref)))
+        return min(max(de, -self.limit), self.limit)
 
 
 def constant_control(value: float, label: str | None = None) -> TimeControl:
@@ -562,6 +596,17 @@ def integrate_rk4(
     alive = np.arange(b)
     states[:, 0] = x
     every = max(1, (nn - 1) // 100)
+    k0 = 0
+    if b == 1 and dyn.m == 1 and control.m == 1:
+        # one trajectory: scalar arithmetic for as long as every stage is plainly inside;
+        # from the first node it cannot finish, the loop below takes over (and reports)
+        k0 = _rk4_single(dyn, control, t, states[0], controls[0], {k: v[0] for k, v in rec.items()},
+                         progress, every)
+        if k0 == nn:
+            last[0] = nn - 1
+            alive = alive[:0]
+        else:
+            x = states[:, k0].copy()
 
     def stop(rows, reasons: dict, local_idx, k_last: int, t_at: float, stage: str):
         for i in local_idx:
@@ -577,7 +622,7 @@ def integrate_rk4(
         for key, arr in rec.items():
             arr[rows, k] = o[key]
 
-    for k in range(nn):
+    for k in range(k0, nn):
         tk = t[k]
         if alive.size == 0:
             break
@@ -643,6 +688,68 @@ def integrate_rk4(
         control_units=dyn.control_units, label=label,
     )
     return batch.trajectory(0) if single else batch
+
+
+def _rk4_single(dyn: Dynamics, control: Control, t: np.ndarray, states: np.ndarray, controls: np.ndarray,
+                rec: dict[str, np.ndarray], progress: _Progress, every: int) -> int:
+    """:func:`integrate_rk4` for one trajectory in float arithmetic (``Dynamics.rates_one``).
+
+    Fills ``states`` ``(N, n)`` (row 0 holds the start), ``controls`` ``(N, 1)``
+    and the ``rec`` rows node by node, and returns the number of nodes it
+    completed: ``N``, or the first node ``k`` of a step where some stage was
+    outside the limits, raised, or was not finite. The array loop then redoes
+    that step from node ``k``, so stops and their messages are its own.
+    """
+    lim = dyn.limits
+    nn = t.size
+    tl = t.tolist()
+    x = states[0].tolist()
+
+    def stage(ts, xs, th):
+        u = control.one(ts, xs, th)
+        if u is None or (lim is not None and not dyn._inside_one(xs, (u,), lim)):
+            return None
+        try:
+            xdot, out = dyn.rates_one(xs, u)
+        except (DomainError, InputError):
+            return None
+        if not all(map(math.isfinite, xdot)):
+            return None
+        return u, xdot, out
+
+    def record(k, u, out):
+        controls[k, 0] = u
+        rec["elevon"][k], rec["t_max"][k], rec["mach"][k] = out
+
+    for k in range(nn - 1):
+        tk = tl[k]
+        h = tl[k + 1] - tk
+        half = 0.5 * h
+        th = tk + half
+        s1 = stage(tk, x, th)
+        if s1 is None:
+            return k
+        s2 = stage(th, [a + half * b for a, b in zip(x, s1[1])], th)
+        if s2 is None:
+            return k
+        s3 = stage(th, [a + half * b for a, b in zip(x, s2[1])], th)
+        if s3 is None:
+            return k
+        s4 = stage(tk + h, [a + h * b for a, b in zip(x, s3[1])], th)
+        if s4 is None:
+            return k
+        record(k, s1[0], s1[2])
+        sixth = h / 6.0
+        x = [a + sixth * (b + 2 * c + 2 * d + e) for a, b, c, d, e in zip(x, s1[1], s2[1], s3[1], s4[1])]
+        states[k + 1] = x
+        if k % every == 0:
+            progress(None, (k + 1) / (nn - 1))
+    k = nn - 1  # the last node: outputs only
+    end = stage(tl[k], x, tl[k] - 0.5 * (tl[k] - tl[k - 1]))
+    if end is None:
+        return k
+    record(k, end[0], end[2])
+    return nn
 
 
 class _Stop(Exception):

@@ -212,6 +212,25 @@ def test_limits_are_checked_before_the_aero_model(cfg, direct):
 # -- controls --------------------------------------------------------------------------
 
 
+def test_one_state_controls_equal_the_array_laws():
+    """Control.one (the single-trajectory path) gives the value the array call gives."""
+    t = np.linspace(0.0, 2.0, 5)
+    x = np.array([0.0, 60000.0, 0.02, 0.05, 5000.0, 0.0])
+    laws = [
+        TimeControl(lambda s: 0.1 + 0.01 * np.cos(s)),
+        NodeControl(t, 0.01 * np.arange(4), "hold"),
+        NodeControl(t, 0.01 * np.arange(5), "linear"),
+        AlphaFeedback(t, 0.13 + 0.01 * t, 0.02 + 0.0 * t, gain=2.0, limit=0.3),
+        AlphaFeedback(t, 0.13 + 0.01 * t, 0.02 + 0.0 * t, gain=20.0, limit=0.3),  # saturated
+    ]
+    for law in laws:
+        for when, hold in ((0.0, 0.25), (0.7, 0.75), (2.0, 1.75), (1.0, None), (-1.0, None), (3.0, 2.5)):
+            assert law.one(when, x.tolist(), hold) == law(when, x[None], hold)[0, 0]
+    assert laws[-1].one(0.0, x.tolist()) == 0.3
+    # a law with two values is no single control: the caller takes the array path
+    assert TimeControl(lambda s: [1.0, 2.0]).one(0.0, x.tolist()) is None
+
+
 def test_feedback_law(direct):
     fb = AlphaFeedback(np.array([0.0, 10.0]), np.array([0.1, 0.2]), np.array([0.0, 0.1]), 2.0, 0.21)
     x = np.zeros((2, 6))

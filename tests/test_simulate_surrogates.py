@@ -124,6 +124,59 @@ def test_tfc_trimmed_flight_matches_the_panel_method_directly(setup):
     np.testing.assert_allclose(a.elevon, b.elevon, atol=2e-3)
 
 
+def test_tfc_point_kernels_equal_the_array_path(setup):
+    """point_full / point_trimmed of the TFC model (floats) equal full / trimmed (arrays)."""
+    path, folder = setup
+    cfg = load_config(path)
+    tfc = aero_model(cfg, "tfc", None, folder)
+    rng = np.random.default_rng(21)
+    z, v = rng.uniform(40000, 80000, 30), rng.uniform(4000, 6500, 30)
+    a, e = rng.uniform(-0.1, 0.2, 30), rng.uniform(-0.1, 0.2, 30)
+    full, trim = tfc.full(z, v, a, e), tfc.trimmed(z, v, a)
+    for i in range(30):
+        pf = tfc.point_full(z[i], v[i], a[i], e[i])
+        pt = tfc.point_trimmed(z[i], v[i], a[i])
+        np.testing.assert_allclose(pf, [full[k][i] for k in ("lift", "drag", "moment", "t_max")]
+                                   + [full.mach[i]], rtol=1e-13)
+        np.testing.assert_allclose(pt, [trim[k][i] for k in ("lift", "drag", "elevon", "t_max")]
+                                   + [trim.mach[i]], rtol=1e-13, atol=1e-15)
+    # outside the Mach fit: the same error as the array path
+    from hvtfc.errors import DomainError
+
+    with pytest.raises(DomainError, match="'mach'"):
+        tfc.point_trimmed(60000.0, 2000.0, 0.05)
+
+
+@pytest.mark.parametrize("model", ["zero-moment", "full-state"])
+def test_single_trajectory_kernel_equals_the_batch_loop(setup, model):
+    """A single TFC run (scalar kernel) equals the same run inside a batch (array loop),
+    including where and why a run that leaves the Mach fit stops."""
+    from hvtfc.dynamics import dynamics_from_config
+    from hvtfc.simulate import elevon_profile, integrate_rk4, start_state, time_grid
+
+    path, folder = setup
+    cfg = load_config(path)
+    dyn = dynamics_from_config(cfg, model, aero_model(cfg, "tfc", None, folder))
+    ctrl = q_profile(cfg) if model == "zero-moment" else elevon_profile(cfg)
+    x0 = start_state(cfg, model)
+    slow = x0.copy()
+    # Mach ~3.16 (zero moment) or ~3.01 (full state) at 60,000 ft: decelerates out of the fit's range
+    slow[4] = 3060.0 if model == "zero-moment" else 2912.0
+    grid = time_grid(40.0 if model == "zero-moment" else 4.0, 1.0 if model == "zero-moment" else 0.05)
+    batch = integrate_rk4(dyn, np.stack([x0, slow]), ctrl, grid)
+    for i, start in enumerate((x0, slow)):
+        one = integrate_rk4(dyn, start, ctrl, grid)
+        row = batch.trajectory(i)
+        assert one.status == row.status and one.message == row.message
+        assert one.t.size == row.t.size
+        np.testing.assert_allclose(one.states, row.states, rtol=1e-12, atol=1e-9)
+        for key in ("elevon", "t_max", "mach"):
+            np.testing.assert_allclose(getattr(one, key), getattr(row, key), rtol=1e-12, atol=1e-15)
+        np.testing.assert_allclose(one.controls, row.controls, rtol=1e-15)
+    assert batch.status.tolist() == ["completed", "stopped"]
+    assert "Mach" in batch.messages[1] and "RK4 stage" in batch.messages[1]
+
+
 def test_surrogate_domain_stop(setup):
     """Flying the Mach surrogates out of Mach [3, 7] stops the run with a message."""
     path, folder = setup
