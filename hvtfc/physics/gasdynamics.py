@@ -61,6 +61,57 @@ def theta_max(mach, gamma: float = 1.4) -> np.ndarray:
     return theta_from_beta(mach, beta_max(mach, gamma), gamma)
 
 
+# Taylor coefficients of sin z, (-1)^k / (2k+1)!, and the largest |z| at which the first k terms
+# leave a relative truncation error below 2^-54 (about a quarter of an ulp).
+_SIN_COEF = tuple((-1) ** k / math.factorial(2 * k + 1) for k in range(12))
+_SIN_REACH = tuple((math.factorial(2 * k + 1) * 2.0**-54) ** (1.0 / (2 * k)) for k in range(1, 12))
+
+
+def _sin_poly(z: np.ndarray, terms: int) -> np.ndarray:
+    """sin z by its first ``terms`` Taylor terms, in Horner form with in-place products."""
+    z2 = z * z
+    acc = z2 * _SIN_COEF[terms - 1]
+    for c in _SIN_COEF[terms - 2:0:-1]:
+        acc += c
+        acc *= z2
+    acc += 1.0
+    acc *= z
+    return acc
+
+
+def _sin(x: np.ndarray) -> np.ndarray:
+    """sin x as np.sin, but by a Taylor polynomial when every |x| ≤ π/2.
+
+    numpy's sin of float64 costs about 80 µs per 10,000 points on the
+    benchmark machine; the polynomial (as many terms as the largest |x| needs)
+    is two to four times cheaper and as accurate (≤ 1 ulp or so).
+    """
+    x = np.asarray(x, dtype=float)
+    if x.size == 0:
+        return np.sin(x)
+    amax = max(float(x.max()), -float(x.min()))
+    if not amax <= 0.5 * math.pi:  # also NaN
+        return np.sin(x)
+    terms = next(k for k, reach in enumerate(_SIN_REACH, start=1) if amax <= reach)
+    return _sin_poly(x, terms)
+
+
+def _sin_cos(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(sin x, cos x); for |x| ≤ π/4 everywhere, cos x = √(1 − sin²x) (≥ 1/√2, no cancellation)."""
+    x = np.asarray(x, dtype=float)
+    if x.size and max(float(x.max()), -float(x.min())) <= 0.25 * math.pi:
+        s = _sin(x)
+        c = s * s
+        np.subtract(1.0, c, out=c)
+        np.sqrt(c, out=c)
+        return s, c
+    return np.sin(x), np.cos(x)
+
+
+# the cubic's trigonometric root needs sin z for |z| ≤ π/6 (see _weak_shock)
+_CUBIC_TERMS = next(k for k, reach in enumerate(_SIN_REACH, start=1) if math.pi / 6.0 <= reach)
+
+
 def _weak_sin2beta(m2: np.ndarray, theta: np.ndarray, gamma: float, newton_steps: int = 1):
     """sin²β of the weak shock and a detachment mask, for M² = ``m2`` and θ > 0.
 
@@ -71,40 +122,66 @@ def _weak_sin2beta(m2: np.ndarray, theta: np.ndarray, gamma: float, newton_steps
     rounding level. The cubic has one real root only when θ exceeds θ_max
     (a detached shock).
     """
+    x, detached, _ = _weak_shock(m2, theta, gamma, newton_steps)
+    return x, detached
+
+
+def _weak_shock(m2, theta, gamma: float, newton_steps: int = 1):
+    """:func:`_weak_sin2beta`, also returning sin²θ (callers reuse it instead of another sin).
+
+    Written with in-place operations: each fresh 10k-point temporary costs
+    a page-faulting allocation, several times the arithmetic itself.
+    """
     shape = np.shape(theta)
     m2 = np.atleast_1d(np.asarray(m2, dtype=float))
     theta = np.atleast_1d(np.asarray(theta, dtype=float))
     g = gamma
-    s = np.sin(theta)
+    s = _sin(theta)
     s *= s  # sin²θ
     inv = 1.0 / m2
     inv2 = inv * inv
-    b = (m2 + 2.0) * inv
-    b += g * s
+    b = g * s  # b = −(M² + 2)/M² − γ s = −(1 + 2/M² + γ s)
+    b += 1.0
+    b += 2.0 * inv
     b *= -1.0
-    c = (g - 1.0) * inv
+    c = (g - 1.0) * inv  # c = (2M² + 1)/M⁴ + ((γ+1)²/4 + (γ−1)/M²) s
     c += (g + 1.0) ** 2 / 4.0
     c *= s
-    c += (2.0 * m2 + 1.0) * inv2
-    d = (s - 1.0) * inv2
+    c += 2.0 * inv
+    c += inv2
+    d = s - 1.0
+    d *= inv2
     b3 = b / 3.0
-    p = c - b * b3  # depressed cubic y³ + p y + q, x = y − b/3
+    p = b * b3  # depressed cubic y³ + p y + q, x = y − b/3
+    np.subtract(c, p, out=p)
     q = b3 * b3
     q *= 2.0 * b3
-    q -= b3 * c
+    c *= b3
+    q -= c
     q += d
-    r = np.maximum(p * (-1.0 / 3.0), 1e-300)
-    r3 = r * np.sqrt(r)  # r^(3/2)
-    detached = p * p * p * 4.0 + 27.0 * q * q > 0.0
-    arg = q / (-2.0 * r3)
+    disc = p * p
+    disc *= p
+    disc *= 4.0
+    d = q * q  # reuse d's name: 27 q² term of the discriminant
+    d *= 27.0
+    disc += d
+    detached = disc > 0.0
+    p *= -1.0 / 3.0
+    r = np.maximum(p, 1e-300, out=p)
+    sr = np.sqrt(r)
+    r *= sr  # r^(3/2)
+    r *= -2.0
+    arg = np.divide(q, r, out=q)
     np.clip(arg, -1.0, 1.0, out=arg)
     # Roots 2√r cos(phi − 2πk/3) − b/3, phi = acos(arg)/3, are ordered
-    # k = 0 > 1 > 2; k = 1 is the weak shock.
-    x = np.arccos(arg)
-    x *= 1.0 / 3.0
-    x -= 2.0 * np.pi / 3.0
-    np.cos(x, out=x)
-    x *= 2.0 * np.sqrt(r)
+    # k = 0 > 1 > 2; k = 1 is the weak shock. cos(phi − 2π/3) = sin(z) with
+    # z = phi − π/6 in [−π/6, π/6], where a short Taylor polynomial beats np.cos.
+    z = np.arccos(arg)
+    z *= 1.0 / 3.0
+    z -= np.pi / 6.0
+    x = _sin_poly(z, _CUBIC_TERMS)
+    sr *= 2.0
+    x *= sr
     x -= b3
     np.clip(x, inv, 1.0, out=x)
     # The cubic is ill-conditioned where its roots nearly merge (tiny θ, or θ
@@ -112,20 +189,39 @@ def _weak_sin2beta(m2: np.ndarray, theta: np.ndarray, gamma: float, newton_steps
     # x = sin²β (cot β = √((1−x)/x), cos 2β = 1 − 2x), fix both ends at the
     # cost of one arctan each.
     for _ in range(newton_steps):
-        cot = np.sqrt(np.maximum((1.0 - x) / x, 1e-300))
-        mx1 = m2 * x - 1.0
-        u = 2.0 * cot * mx1
-        w = (g + 1.0 - 2.0 * x) * m2
-        w += 2.0
-        du = 2.0 * m2 * cot - mx1 / (x * x * cot)
-        slope = du * w + 2.0 * m2 * u
-        slope /= w * w + u * u  # dθ/dx
-        step = np.arctan2(u, w)
+        cot = np.subtract(1.0, x)
+        cot /= x
+        np.maximum(cot, 1e-300, out=cot)
+        np.sqrt(cot, out=cot)
+        mx1 = m2 * x
+        mx1 -= 1.0
+        u = cot * mx1
+        u *= 2.0
+        w = x * -2.0
+        w += g + 1.0
+        w *= m2
+        w += 2.0  # w = (γ + 1 − 2x) M² + 2 > 0 (x ≤ 1, γ > 1)
+        du = x * x
+        du *= cot
+        np.divide(mx1, du, out=du)
+        mx1 = m2 * cot  # (mx1 is not needed again)
+        mx1 *= 2.0
+        np.subtract(mx1, du, out=du)  # du/dx = 2 M² cot − (M² x − 1)/(x² cot)
+        du *= w
+        slope = m2 * u
+        slope *= 2.0
+        slope += du
+        wu = w * w
+        mx1 = u * u
+        wu += mx1
+        slope /= wu  # dθ/dx
+        step = np.divide(u, w, out=u)  # w > 0, so arctan2(u, w) = arctan(u / w)
+        np.arctan(step, out=step)
         step -= theta
         np.divide(step, slope, out=step, where=np.abs(slope) > 1e-12)
         x -= step
         np.clip(x, inv, 1.0, out=x)
-    return x.reshape(shape), detached.reshape(shape)
+    return x.reshape(shape), detached.reshape(shape), s.reshape(shape)
 
 
 def oblique_shock(mach, theta, gamma: float = 1.4, check: bool = True,
@@ -152,7 +248,7 @@ def oblique_shock(mach, theta, gamma: float = 1.4, check: bool = True,
                 "shock needs θ ≥ 0 (use expansion, or turn, for θ < 0)"
             )
     m2 = mach * mach
-    x, detached = _weak_sin2beta(m2, theta, gamma)
+    x, detached, s2 = _weak_shock(m2, theta, gamma)
     # the cubic sees only sin²θ: θ and π − θ look alike, so a deflection past π/2
     # (always beyond θ_max) must be flagged here
     detached = detached | (theta > 0.5 * np.pi)
@@ -172,12 +268,13 @@ def oblique_shock(mach, theta, gamma: float = 1.4, check: bool = True,
         (g + 1.0) ** 2 / (2.0 * (g - 1.0)) * mn2
     )
     mn2_after = (mn2 + 2.0 / (g - 1.0)) / (2.0 * g / (g - 1.0) * mn2 - 1.0)
-    sb, cb = np.sqrt(x), np.sqrt(1.0 - x)
-    sin_bt = sb * np.cos(theta) - cb * np.sin(theta)  # sin(β − θ)
+    # sin(β − θ) = sin β cos θ − cos β sin θ, from sin²β and sin²θ: an attached
+    # shock has 0 ≤ θ < π/2 and β ≤ π/2, so every square root is the positive one
+    sin_bt = np.sqrt(x * (1.0 - s2)) - np.sqrt((1.0 - x) * s2)
     mach2 = np.sqrt(mn2_after) / sin_bt
     out = {"mach2": mach2, "p_ratio": p_ratio, "t_ratio": t_ratio}
     if with_beta:
-        out["beta"] = np.arcsin(sb)
+        out["beta"] = np.arcsin(np.sqrt(x))
     return out
 
 
