@@ -302,27 +302,62 @@ def inverse_prandtl_meyer(nu, gamma: float = 1.4) -> np.ndarray:
         DomainError: ``nu`` < 0 (no Mach number has a negative Prandtl-Meyer angle).
     """
     nu = np.asarray(nu, dtype=float)
-    if np.isnan(nu).any() or (nu < 0.0).any():
+    if not (nu >= 0.0).all():  # a NaN or a negative angle
         nan = np.isnan(nu)
         if nan.any():
             raise InputError(f"nu must not be NaN{_where(nan)}")
         neg = nu < 0.0
         raise DomainError(f"nu = {nu[neg].flat[0]:g} rad{_where(neg)} is negative; a Prandtl-Meyer "
                           "angle is at least 0")
+    return _inverse_nu(np.atleast_1d(nu), gamma).reshape(nu.shape)
+
+
+def _inverse_nu(nu: np.ndarray, gamma: float) -> np.ndarray:
+    """:func:`inverse_prandtl_meyer` of a checked 1-d or larger array (ν ≥ 0, no NaN), in place."""
     numax = nu_max(gamma)
-    vacuum = nu >= numax
+    k = math.sqrt((gamma + 1.0) / (gamma - 1.0))
+    kap = (gamma - 1.0) / 2.0
     nu_c = np.clip(nu, 0.0, numax * (1 - 1e-15))
-    y = (nu_c / numax) ** (2.0 / 3.0)
-    m = (1.0 + 1.3604 * y + 0.0962 * y**2 - 0.5127 * y**3) / (1.0 - 0.6722 * y - 0.3278 * y**2)
-    lnm = np.log(np.maximum(m, 1.0 + 1e-12))
+    y = nu_c * (1.0 / numax)
+    np.cbrt(y, out=y)
+    y *= y  # (ν/ν_max)^(2/3)
+    m = y * -0.5127  # Hall's rational approximation, in Horner form
+    m += 0.0962
+    m *= y
+    m += 1.3604
+    m *= y
+    m += 1.0
+    den = y * -0.3278
+    den -= 0.6722
+    den *= y
+    den += 1.0
+    m /= den
+    np.maximum(m, 1.0 + 1e-12, out=m)
+    lnm = np.log(m, out=m)
     for _ in range(2):  # Hall is within 5e-4; two Newton steps reach rounding (4e-14)
-        mm = np.exp(lnm)
-        f = prandtl_meyer(mm, gamma) - nu_c
-        dfdln = np.sqrt(np.maximum(mm**2 - 1.0, 1e-300)) / (1.0 + (gamma - 1.0) / 2.0 * mm**2)
-        lnm = np.maximum(lnm - f / dfdln, 1e-12)
-    out = np.exp(lnm)
-    out = np.where(nu <= 0.0, 1.0, out)
-    return np.where(vacuum, np.inf, out)
+        m2 = np.exp(lnm)
+        m2 *= m2
+        r = m2 - 1.0  # > 0: M ≥ exp(1e-12)
+        np.sqrt(r, out=r)
+        f = r / k  # f = ν(M) − ν = k atan(r/k) − atan(r) − ν
+        np.arctan(f, out=f)
+        f *= k
+        f -= np.arctan(r)
+        f -= nu_c
+        m2 *= kap  # dν/dln M = r / B(M), B = 1 + (γ−1)/2 M²: the step is f B / r
+        m2 += 1.0
+        f *= m2
+        f /= r
+        lnm -= f
+        np.maximum(lnm, 1e-12, out=lnm)
+    out = np.exp(lnm, out=lnm)
+    zero = nu <= 0.0
+    if zero.any():
+        out[zero] = 1.0
+    vacuum = nu >= numax
+    if vacuum.any():
+        out[vacuum] = np.inf
+    return out
 
 
 def isentropic_t_ratio(mach, gamma: float = 1.4) -> np.ndarray:
@@ -347,6 +382,9 @@ def expansion(mach, theta, gamma: float = 1.4, check: bool = True) -> dict[str, 
     nu2 = prandtl_meyer(mach, gamma) + np.abs(theta)
     mach2 = inverse_prandtl_meyer(nu2, gamma)
     vacuum = np.isinf(mach2)
+    if mach2.ndim and not vacuum.any() and not np.isinf(mach).any():  # the usual case, in place
+        t_ratio = isentropic_t_ratio(mach, gamma) / isentropic_t_ratio(mach2, gamma)
+        return {"mach2": mach2, "p_ratio": t_ratio ** (gamma / (gamma - 1.0)), "t_ratio": t_ratio}
     with np.errstate(invalid="ignore", divide="ignore"):
         t_ratio = np.where(
             vacuum, 0.0, isentropic_t_ratio(mach, gamma) / isentropic_t_ratio(np.where(vacuum, 2.0, mach2), gamma)
