@@ -431,20 +431,24 @@ def turn(mach, pressure, temperature, theta, gamma: float = 1.4):
     m_out = mach.copy()
     p_out = pressure.copy()
     t_out = temperature.copy()
-    comp = (theta > NO_TURN) & ~vac
-    if np.any(comp):
-        s = oblique_shock(mach[comp], theta[comp], gamma, check=False, with_beta=False)
-        m_out[comp] = s["mach2"]
-        p_out[comp] = pressure[comp] * s["p_ratio"]
-        t_out[comp] = temperature[comp] * s["t_ratio"]
-    exp = (theta < -NO_TURN) & ~vac
-    if np.any(exp):
-        e = expansion(mach[exp], theta[exp], gamma, check=False)
-        m_out[exp] = e["mach2"]
-        p_out[exp] = pressure[exp] * e["p_ratio"]
-        t_out[exp] = temperature[exp] * e["t_ratio"]
-    p_out[vac] = 0.0
-    t_out[vac] = 0.0
+    # the shock and the expansion points by integer index: take and indexed
+    # stores cost a few µs per 10k points, boolean-mask gathers and scatters ~20-40
+    outs = m_out.reshape(-1), p_out.reshape(-1), t_out.reshape(-1)  # views of the copies
+    for kind in ("shock", "expansion"):
+        sel = theta > NO_TURN if kind == "shock" else theta < -NO_TURN
+        if any_vac:
+            sel &= ~vac
+        idx = np.flatnonzero(sel)
+        if idx.size:
+            m_i, th_i = mach.take(idx), theta.take(idx)
+            r = (oblique_shock(m_i, th_i, gamma, check=False, with_beta=False) if kind == "shock"
+                 else expansion(m_i, th_i, gamma, check=False))
+            outs[0][idx] = r["mach2"]
+            outs[1][idx] = pressure.take(idx) * r["p_ratio"]
+            outs[2][idx] = temperature.take(idx) * r["t_ratio"]
+    if any_vac:
+        p_out[vac] = 0.0
+        t_out[vac] = 0.0
     return m_out, p_out, t_out
 
 
