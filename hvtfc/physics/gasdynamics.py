@@ -101,10 +101,7 @@ def _sin_cos(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     x = np.asarray(x, dtype=float)
     if x.size and max(float(x.max()), -float(x.min())) <= 0.25 * math.pi:
         s = _sin(x)
-        c = s * s
-        np.subtract(1.0, c, out=c)
-        np.sqrt(c, out=c)
-        return s, c
+        return s, np.sqrt(1.0 - s * s)
     return np.sin(x), np.cos(x)
 
 
@@ -450,6 +447,80 @@ def turn(mach, pressure, temperature, theta, gamma: float = 1.4):
         p_out[vac] = 0.0
         t_out[vac] = 0.0
     return m_out, p_out, t_out
+
+
+def _turn_both_ways(mach, pressure, temperature, theta, gamma: float = 1.4):
+    """Pressures (P₊, P₋) after turning (M, P, T) by +θ and by −θ: ``turn``'s P₂ for each.
+
+    At every point one of the two turns is a shock of |θ| and the other an
+    expansion of |θ| (or both no turn, |θ| ≤ NO_TURN), so one shock and one
+    expansion over all points, picked by the sign of θ, replace two mixed
+    turns and their gathers and scatters (an elevon's two faces). Anything off
+    the common path (one point, vacuum, a non-finite or subsonic input, a
+    detached shock) goes through ``turn`` itself, which raises its usual
+    errors in its usual order.
+    """
+    mach, pressure, temperature, theta = np.broadcast_arrays(
+        np.asarray(mach, float), np.asarray(pressure, float), np.asarray(temperature, float),
+        np.asarray(theta, float),
+    )
+
+    def by_turn():
+        return (turn(mach, pressure, temperature, theta, gamma)[1],
+                turn(mach, pressure, temperature, -theta, gamma)[1])
+
+    if mach.size <= 1 or not (
+        np.isfinite(mach).all() and (mach > 1.0).all() and np.isfinite(pressure).all()
+        and np.isfinite(temperature).all() and np.isfinite(theta).all()
+    ):
+        return by_turn()
+    a = np.abs(theta)
+    m2 = mach * mach
+    x, detached, _ = _weak_shock(m2, a, gamma)
+    flag = detached | (a > 0.5 * np.pi)  # as in oblique_shock
+    if flag.any():
+        # rounding flags nearly merged roots at tiny θ, and θ ≤ NO_TURN is no
+        # turn at all (whatever the cubic says): only a real detachment goes to
+        # turn, for its error
+        idx = np.flatnonzero(flag & (a > NO_TURN))
+        if idx.size and (a.take(idx) > theta_max(mach.take(idx), gamma)).any():
+            return by_turn()
+    p_shock = m2 * x  # M² sin²β, then P₂ = P (1 + 2γ/(γ+1) (M² sin²β − 1)) as in oblique_shock
+    p_shock -= 1.0
+    p_shock *= 2.0 * gamma / (gamma + 1.0)
+    p_shock += 1.0
+    p_shock *= pressure
+    p_exp = expansion(mach, a, gamma, check=False)["p_ratio"]
+    p_exp *= pressure
+    still = a <= NO_TURN
+    if still.any():
+        np.copyto(p_shock, pressure, where=still)
+        np.copyto(p_exp, pressure, where=still)
+    up = theta > 0.0
+    return np.where(up, p_shock, p_exp), np.where(up, p_exp, p_shock)
+
+
+def _expansion_pressures(mach, pressure, thetas, gamma: float = 1.4) -> list[np.ndarray]:
+    """Pressures after successive Prandtl-Meyer expansions of one stream by |θ₁|, then |θ₂|, ...
+
+    ``mach`` (an array) must be finite and supersonic. ν adds up along the
+    chain (ν after k turns is ν(M) + |θ₁| + ... + |θ_k|), so one forward ν
+    serves them all, and each pressure follows from the first stream's by the
+    isentropic relation (the stagnation pressure is conserved). A stream at
+    vacuum (M = ∞) gets P = 0, as from :func:`expansion`.
+    """
+    nu = prandtl_meyer(mach, gamma)
+    b1 = isentropic_t_ratio(mach, gamma)
+    out = []
+    for theta in thetas:
+        nu = nu + abs(theta)
+        t_ratio = _inverse_nu(nu, gamma)  # M_k (∞ at vacuum, where T_k/T and P_k/P come out 0)
+        t_ratio *= t_ratio
+        t_ratio *= (gamma - 1.0) / 2.0
+        t_ratio += 1.0
+        np.divide(b1, t_ratio, out=t_ratio)  # T_k / T = B(M) / B(M_k)
+        out.append(pressure * t_ratio ** (gamma / (gamma - 1.0)))
+    return out
 
 
 def _check_finite(pressure, temperature, theta) -> None:

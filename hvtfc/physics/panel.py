@@ -16,7 +16,14 @@ from dataclasses import dataclass
 import numpy as np
 
 from hvtfc._checks import as_finite_array, broadcast
-from hvtfc.physics.gasdynamics import _check_supersonic, turn
+from hvtfc.physics.gasdynamics import (
+    NO_TURN,
+    _check_supersonic,
+    _expansion_pressures,
+    _sin_cos,
+    _turn_both_ways,
+    turn,
+)
 from hvtfc.physics.vehicle import Vehicle
 
 
@@ -59,7 +66,11 @@ class PanelResult:
 
 def lift_drag(fx, fz, alpha):
     """Lift and drag [lbf/ft] from body-axis forces (x forward, z down)."""
-    sa, ca = np.sin(alpha), np.cos(alpha)
+    return _lift_drag(fx, fz, *_sin_cos(alpha))
+
+
+def _lift_drag(fx, fz, sa, ca):
+    """:func:`lift_drag` given sin α and cos α."""
     return fx * sa - fz * ca, -fx * ca - fz * sa
 
 
@@ -78,8 +89,15 @@ def body_panels(vehicle: Vehicle, mach, alpha, p_inf, t_inf, gamma: float = 1.4)
     v = vehicle
     _, p_u, t_u = turn(mach, p_inf, t_inf, v.tau_u - alpha, gamma)
     m_l, p_l, t_l = turn(mach, p_inf, t_inf, v.tau_l + alpha, gamma)
-    m_n, p_n, t_n = turn(m_l, p_l, t_l, -v.tau_l * np.ones_like(m_l), gamma)
-    _, p_a, _ = turn(m_n, p_n, t_n, -v.tau_a * np.ones_like(m_n), gamma)
+    if m_l.size > 1 and v.tau_l > NO_TURN and v.tau_a > NO_TURN and (
+        np.isfinite(m_l).all() and (m_l > 1.0).all() and np.isfinite(p_l).all() and np.isfinite(t_l).all()
+    ):
+        # nacelle, then aft: two successive expansions of the lower stream, whose
+        # Prandtl-Meyer angles add up (one forward ν instead of two)
+        p_n, p_a = _expansion_pressures(m_l, p_l, (v.tau_l, v.tau_a), gamma)
+    else:  # vacuum, a subsonic lower stream (turn raises), one point: turn by turn
+        m_n, p_n, t_n = turn(m_l, p_l, t_l, -v.tau_l * np.ones_like(m_l), gamma)
+        _, p_a, _ = turn(m_n, p_n, t_n, -v.tau_a * np.ones_like(m_n), gamma)
     arms = v.arms()
     fx = {
         "upper": -p_u * v.length_upper * np.tan(v.tau_u),
@@ -104,11 +122,12 @@ def body_panels(vehicle: Vehicle, mach, alpha, p_inf, t_inf, gamma: float = 1.4)
 def elevon_forces(vehicle: Vehicle, mach, alpha, elevon, p_inf, t_inf, gamma: float = 1.4) -> dict:
     """Elevon face pressures [psf], body-axis forces [lbf/ft] and moment [ft·lbf/ft]."""
     theta_e = -elevon - alpha
-    _, p_eu, _ = turn(mach, p_inf, t_inf, theta_e, gamma)
-    _, p_el, _ = turn(mach, p_inf, t_inf, -theta_e, gamma)
+    # the upper face turns the stream by θ_e and the lower by −θ_e
+    p_eu, p_el = _turn_both_ways(mach, p_inf, t_inf, theta_e, gamma)
     dp = (p_eu - p_el) * vehicle.elevon_chord
-    fx = dp * np.sin(elevon)
-    fz = dp * np.cos(elevon)
+    se, ce = _sin_cos(elevon)
+    fx = dp * se
+    fz = dp * ce
     xe, ze = vehicle.arms()["elevon"]
     return {"p_eu": p_eu, "p_el": p_el, "fx": fx, "fz": fz, "moment": ze * fx - xe * fz}
 
@@ -145,8 +164,9 @@ def panel_method(vehicle: Vehicle, mach, alpha, elevon, p_inf, t_inf, gamma: flo
     mach, alpha, elevon, p_inf, t_inf = _inputs(mach, alpha, elevon, p_inf, t_inf)
     b = body_panels(vehicle, mach, alpha, p_inf, t_inf, gamma)
     e = elevon_forces(vehicle, mach, alpha, elevon, p_inf, t_inf, gamma)
-    lb, db = lift_drag(b["fx"], b["fz"], alpha)
-    lift, drag = lift_drag(b["fx"] + e["fx"], b["fz"] + e["fz"], alpha)
+    sa, ca = _sin_cos(alpha)
+    lb, db = _lift_drag(b["fx"], b["fz"], sa, ca)
+    lift, drag = _lift_drag(b["fx"] + e["fx"], b["fz"] + e["fz"], sa, ca)
     return PanelResult(
         p_upper=b["p_upper"], p_lower=b["p_lower"], p_nacelle=b["p_nacelle"], p_aft=b["p_aft"],
         p_elevon_upper=e["p_eu"], p_elevon_lower=e["p_el"],
