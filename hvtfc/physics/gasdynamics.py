@@ -438,8 +438,17 @@ def turn(mach, pressure, temperature, theta, gamma: float = 1.4):
         idx = np.flatnonzero(sel)
         if idx.size:
             m_i, th_i = mach.take(idx), theta.take(idx)
-            r = (oblique_shock(m_i, th_i, gamma, check=False, with_beta=False) if kind == "shock"
-                 else expansion(m_i, th_i, gamma, check=False))
+            if kind == "shock":
+                try:
+                    r = oblique_shock(m_i, th_i, gamma, check=False, with_beta=False)
+                except DomainError:
+                    # detached: raise again over the caller's array (harmless M = 2,
+                    # θ = 0.1 rad elsewhere) so the message names the caller's index
+                    oblique_shock(np.where(sel, mach, 2.0), np.where(sel, theta, 0.1), gamma,
+                                  check=False, with_beta=False)
+                    raise
+            else:
+                r = expansion(m_i, th_i, gamma, check=False)
             outs[0][idx] = r["mach2"]
             outs[1][idx] = pressure.take(idx) * r["p_ratio"]
             outs[2][idx] = temperature.take(idx) * r["t_ratio"]

@@ -84,6 +84,14 @@ def test_detached_shock_is_an_error():
         gd.oblique_shock([3.0, 2.0], [0.1, 30 * DEG])
 
 
+def test_detached_shock_in_a_mixed_turn_names_the_callers_index():
+    """Shocks and expansions mixed in one call: the index is the caller's, not the shock subset's."""
+    with pytest.raises(DomainError, match=r"deflection 0\.6 rad at Mach 2 at index 2 "):
+        gd.turn([5.0, 5.0, 2.0, 5.0], 1.0, 1.0, [-0.1, 0.1, 0.6, -0.2])
+    with pytest.raises(DomainError, match=r"at index \(1, 1\)"):
+        gd.turn([[5.0, 2.0], [5.0, 2.0]], 1.0, 1.0, [[-0.1, 0.1], [0.2, 0.7]])
+
+
 def test_subsonic_is_an_error():
     with pytest.raises(DomainError, match=r"mach = 0.9 at index 1 is not supersonic"):
         gd.turn([2.0, 0.9], 1.0, 1.0, 0.1)
