@@ -24,14 +24,20 @@ from benchmarks.common import default_cfg
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m benchmarks", description=__doc__)
-    ap.add_argument("--only", help="comma-separated module names (e.g. bench_physics)")
+    ap.add_argument("--only", help="comma-separated modules, with or without bench_ (e.g. physics,ocp)")
     ap.add_argument("--artifacts", default="artifacts", help="folder for bench.json and surrogate artifacts")
     ap.add_argument("--quick", action="store_true", help="fewer repeats")
     args = ap.parse_args(argv)
     cfg = default_cfg()
     names = sorted(m.name for m in pkgutil.iter_modules(benchmarks.__path__) if m.name.startswith("bench_"))
     if args.only:
-        names = [n for n in names if n in args.only.split(",")]
+        wanted = [w if w.startswith("bench_") else f"bench_{w}" for w in args.only.split(",") if w]
+        unknown = [w.removeprefix("bench_") for w in wanted if w not in names]
+        if unknown or not wanted:
+            print(f"error: --only {args.only!r}: no benchmark named {', '.join(unknown) or '(empty)'}; "
+                  f"allowed: {', '.join(n.removeprefix('bench_') for n in names)}", file=sys.stderr)
+            return 2
+        names = [n for n in names if n in wanted]
     rows, failed = [], 0
     console = Console(width=160)
     for name in names:
@@ -45,14 +51,21 @@ def main(argv=None) -> int:
             rows.append({"name": f"{name} FAILED: {exc}", "median_s": None, "baseline": None,
                          "baseline_median_s": None, "ratio": None, "target_s": None})
     t = Table(title="hvtfc benchmarks (median of repeats; ratio = baseline / ours)")
-    for c in ("benchmark", "median", "target", "met", "baseline", "baseline median", "ratio"):
+    for c in ("benchmark", "median", "target", "met", "baseline", "baseline median", "ratio",
+              "target ratio"):
         t.add_column(c, justify="right" if c != "benchmark" else "left")
     for r in rows:
         med, tgt = r["median_s"], r["target_s"]
-        met = "—" if med is None or tgt is None else ("yes" if med <= tgt else "NO")
+        checks = []
+        if med is not None and tgt is not None:
+            checks.append(med <= tgt)
+        if r.get("target_ratio") is not None and r["ratio"] is not None:
+            checks.append(r["ratio"] >= r["target_ratio"])
+        met = "—" if not checks else ("yes" if all(checks) else "NO")
         t.add_row(
             r["name"], _fmt(med), _fmt(tgt), met, str(r["baseline"] or "—"),
             _fmt(r["baseline_median_s"]), "—" if r["ratio"] is None else f"{r['ratio']:.1f}×",
+            "—" if r.get("target_ratio") is None else f"≥ {r['target_ratio']:g}×",
         )
     console.print(t)
     out = Path(args.artifacts) / "bench.json"

@@ -115,6 +115,6 @@ def run(cfg=None, quick: bool = False, artifacts=None) -> list[dict]:
         row(f"build-mesh: all three CGL meshes ({m.full_state}^3, {m.zero_moment}^2, {m.four_input}^4)",
             t_mesh, None, None, 20.0),
         row(f"direct model, {n} conditions (L, D, M, T_max)", direct,
-            f"per-point scalar fsolve (timed on {sub}, scaled)", base, 0.050),
+            f"per-point scalar fsolve (timed on {sub}, scaled)", base, 0.050, target_ratio=300.0),
         row(f"trim of {n} (M, alpha) pairs", trim_t, None, None, 0.5),
     ]

@@ -245,7 +245,7 @@ def test_missing_stages_say_not_run_and_benchmarks_appear(report, tmp_path):
         shutil.copy2(src / name, tmp_path / name)
     shutil.copytree(src / "figures", tmp_path / "figures")
     bench = [{"name": "direct model, 10 conditions", "median_s": 0.01, "baseline": "scalar loop",
-              "baseline_median_s": 1.0, "ratio": 100.0, "target_s": 0.05},
+              "baseline_median_s": 1.0, "ratio": 100.0, "target_s": 0.05, "target_ratio": 300.0},
              {"name": "a failed benchmark", "median_s": None, "baseline": None, "baseline_median_s": None,
               "ratio": None, "target_s": None}]
     (tmp_path / "bench.json").write_text(json.dumps(bench))
@@ -259,6 +259,8 @@ def test_missing_stages_say_not_run_and_benchmarks_appear(report, tmp_path):
     for tid in ("table-2-2", "table-2-3", "table-3-3", "table-3-4", "table-4-2", "table-benchmarks"):
         assert page.tables[tid]["rows"], tid
     assert len(page.tables["table-benchmarks"]["rows"]) == 2
+    # the time target is met but the 300x ratio target is not: the row is not met
+    assert "no" in page.tables["table-benchmarks"]["rows"][0]
     files = [Path(s).name for s in page.images]
     assert "fig_extra_benchmarks.png" in files
     assert not any(f.startswith(("fig_2_10_", "fig_3_8_", "fig_a_")) for f in files)

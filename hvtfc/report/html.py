@@ -782,7 +782,10 @@ def section_bench(bench, note: str, figs: FigureSet, artifacts: Path, make_figur
     rows = [dict(r) for r in bench]
     for r in rows:
         med, tgt = _f(r.get("median_s")), _f(r.get("target_s"))
-        r["met"] = None if med is None or tgt is None else med <= tgt
+        got, want = _f(r.get("ratio")), _f(r.get("target_ratio"))
+        checks = ([] if med is None or tgt is None else [med <= tgt]) + (
+            [] if got is None or want is None else [got >= want])
+        r["met"] = all(checks) if checks else None
     s.items.append(Table(
         "table-benchmarks", "Extra", "Benchmarks",
         "Median wall time of each benchmark (`make bench` writes bench.json; the benchmarks use the "
@@ -790,7 +793,7 @@ def section_bench(bench, note: str, figs: FigureSet, artifacts: Path, make_figur
         [Col("benchmark", "name"), Col("median", "median_s", seconds, "ours"),
          Col("target", "target_s", seconds), Col("met", "met"), Col("baseline", "baseline"),
          Col("baseline median", "baseline_median_s", seconds, "thesis"),
-         Col("baseline / ours", "ratio", ratio, "diff")],
+         Col("baseline / ours", "ratio", ratio, "diff"), Col("target ratio", "target_ratio", ratio)],
         rows,
     ))
     if make_figures:
