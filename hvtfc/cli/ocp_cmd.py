@@ -83,12 +83,18 @@ def solve_ocp(
     if state().quiet:
         return
     cols = ["OCP", "aero", "converged", "iterations", "thesis it.", "time [s]", "thesis [s]", "cost J",
-            "thesis J", "re-flown J", "re-flown violation", "stop reason"]
+            "thesis J", "re-flown J", "re-flown violation at nodes", "zone dip between nodes [ft]",
+            "stop reason"]
     body = []
     for row in rows:
-        viol = row["refly_violations"] or {}
+        viol = dict(row["refly_violations"] or {})
+        between = viol.pop("no_fly_between_nodes_ft", None)
         worst = ", ".join(f"{k} {v:.3g}" for k, v in viol.items() if v > 0) or "none"
         body.append([row["problem"], row["aero"], "yes" if row["converged"] else "NO", row["iterations"],
                      row["thesis_iterations"], row["time_s"], row["thesis_time_s"], row["cost"],
-                     row["thesis_cost"], row["refly_cost"], worst, row["stop_reason"]])
+                     row["thesis_cost"], row["refly_cost"], worst, "—" if between is None else between,
+                     row["stop_reason"]])
     console.print(table("Table 4.2: DPIP solutions (thesis beside); re-flown through the panel model", cols, body, "{:.4g}"))
+    if any("no_fly_between_nodes_ft" in (r["refly_violations"] or {}) for r in rows):
+        console.print("The no-fly constraints hold at the nodes (MODEL.md §10); between nodes, 1 s and about "
+                      "5,000 ft apart, the re-flown path is sampled ten times per interval and may dip inside.")

@@ -707,18 +707,23 @@ def section_ocp(ocp, cfg, figs: FigureSet, missing: dict) -> Section:
     checks = [r for r in rows if "refly_status" in r]
     for r in checks:
         r["refly_pct"] = pct_diff(r.get("refly_cost"), r.get("cost"))
-        r["viol_text"] = _violations(r.get("refly_violations"))
+        viol = dict(r.get("refly_violations") or {})
+        r["between_ft"] = viol.pop("no_fly_between_nodes_ft", None)
+        r["viol_text"] = _violations(viol) if viol else "—"
     if checks:
         s.items.append(Table(
             "table-refly", "Extra", "Solutions re-flown through the panel model",
             "Each solution's controls flown again through the direct panel model with the adaptive "
             "integrator (zero-order hold between nodes); cost and worst violations of that flight. "
-            "Violations are in the units their names end with (ft, rad, R; mach is dimensionless); "
-            "no_fly_between_nodes samples the flight ten times per interval.",
+            "Violations are in the units their names end with (ft, rad, R; mach is dimensionless) and "
+            "are measured as the constraints are defined, at the nodes (MODEL.md §10). For OCP 2 the "
+            "last column samples the re-flown path ten times per node interval (nodes are 1 s, about "
+            "5,000 ft, apart) and gives its deepest dip into a no-fly zone between nodes.",
             [Col("OCP", "problem"), Col("aero", "aero"), Col("re-flight", "refly_status"),
              Col("DPIP", "cost", "num", "ours", "cost J"), Col("re-flown", "refly_cost", "num", "ours", "cost J"),
              Col("Δ", "refly_pct", pct, "diff", "cost J", big_pct(5.0)),
-             Col("worst violations of the re-flight", "viol_text")],
+             Col("worst violations at the nodes", "viol_text"),
+             Col("zone dip between nodes [ft]", "between_ft", "num")],
             checks,
         ))
     s.items += figs.many(["fig_4_1_ocp1.png", "fig_4_2_ocp2.png", "fig_4_3_ocp2_controls.png", "fig_4_4_ocp3.png",
