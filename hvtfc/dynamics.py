@@ -33,6 +33,7 @@ stages.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, field
 from typing import ClassVar
@@ -49,6 +50,10 @@ ZERO_MOMENT_STATE_UNITS = FULL_STATE_UNITS[:5]
 
 # state indices shared by both models
 IX, IZ, ITHETA, IALPHA, IV, IQ = range(6)
+
+#: What the scalar kernels may raise where the array path raises its own error or gives
+#: NaN (float arithmetic raises on v = 0 or cos(inf)): callers redo the step the array way.
+KERNEL_FAILURES = (DomainError, InputError, ArithmeticError, ValueError)
 
 
 @dataclass(frozen=True)
@@ -260,6 +265,15 @@ class Dynamics:
             raise DomainError(f"{self.name} model: {reasons[0]}")
 
     # -- one state as floats (single trajectories, OCP rollouts) -------------
+    @property
+    def has_kernel(self) -> bool:
+        """True when :meth:`rates_one` is this model's scalar kernel (and it has one control).
+
+        A subclass that overrides ``_evaluate`` without its own ``rates_one``
+        has none: the inherited kernel would fly the parent's equations.
+        """
+        return self.m == 1 and _kernel_matches(type(self))
+
     def rates_one(self, x, u: float) -> tuple[list[float], tuple[float, float, float]]:
         """ẋ at one state (a sequence of n floats) and control ``u`` [the control's unit].
 
@@ -299,9 +313,12 @@ class Dynamics:
         """
         x2, u2, single = self._as_batch(x, u)
         if not jacobian:
-            if x2.shape[0] == 1 and self.m == 1:  # one state (a rollout): the scalar kernel
-                xn, _ = self.rk4_one(x2[0].tolist(), float(u2[0, 0]), dt)
-                return np.array(xn) if single else np.array([xn])
+            if x2.shape[0] == 1 and self.has_kernel:  # one state (a rollout): the scalar kernel
+                try:
+                    xn, _ = self.rk4_one(x2[0].tolist(), float(u2[0, 0]), dt)
+                    return np.array(xn) if single else np.array([xn])
+                except KERNEL_FAILURES:
+                    pass  # the array path below gives its own error (or NaN) there
             out = rk4_states(self, x2, u2, dt)
             return out[0] if single else out
         b, n = x2.shape[0], self.n
@@ -328,6 +345,15 @@ class Dynamics:
         if single:
             return xn[0], fx[0], fu[0]
         return xn, fx, fu
+
+
+@functools.cache
+def _kernel_matches(cls: type) -> bool:
+    """True when the class defining ``cls.rates_one`` also defines its ``_evaluate``."""
+    def owner(name):
+        return next(c for c in cls.__mro__ if name in c.__dict__)
+
+    return owner("rates_one") is owner("_evaluate") and owner("rates_one") is not Dynamics
 
 
 def rk4_states(dyn: Dynamics, x: np.ndarray, u: np.ndarray, dt: float) -> np.ndarray:

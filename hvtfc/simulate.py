@@ -40,7 +40,7 @@ from pathlib import Path
 import numpy as np
 
 from hvtfc.aero import AeroModel, DirectAero
-from hvtfc.dynamics import IALPHA, IX, IZ, Dynamics, dynamics_from_config
+from hvtfc.dynamics import IALPHA, IX, IZ, KERNEL_FAILURES, Dynamics, dynamics_from_config
 from hvtfc.errors import ArtifactError, DomainError, InputError
 
 #: aerodynamic methods flown by the method-error scenario, per model (Table 3.6)
@@ -97,8 +97,8 @@ class Control:
         None when the law does not give exactly one value there; the caller
         then takes the array path, which says what is wrong.
         """
-        u = np.asarray(self(t, np.asarray(x, dtype=float)[None, :], t_hold), dtype=float)
-        return float(u.reshape(-1)[0]) if u.size == 1 else None
+        u = np.asarray(self(t, np.asarray(x, dtype=float)[None, :], t_hold=t_hold), dtype=float)
+        return float(u[0, 0]) if u.shape == (1, 1) else None
 
 
 @dataclass(frozen=True)
@@ -597,7 +597,7 @@ def integrate_rk4(
     states[:, 0] = x
     every = max(1, (nn - 1) // 100)
     k0 = 0
-    if b == 1 and dyn.m == 1 and control.m == 1:
+    if b == 1 and dyn.has_kernel and control.m == 1:
         # one trajectory: scalar arithmetic for as long as every stage is plainly inside;
         # from the first node it cannot finish, the loop below takes over (and reports)
         k0 = _rk4_single(dyn, control, t, states[0], controls[0], {k: v[0] for k, v in rec.items()},
@@ -698,7 +698,8 @@ def _rk4_single(dyn: Dynamics, control: Control, t: np.ndarray, states: np.ndarr
     and the ``rec`` rows node by node, and returns the number of nodes it
     completed: ``N``, or the first node ``k`` of a step where some stage was
     outside the limits, raised, or was not finite. The array loop then redoes
-    that step from node ``k``, so stops and their messages are its own.
+    that step from node ``k``, so stops and their messages are its own (a
+    control law is therefore called again for that step's stages).
     """
     lim = dyn.limits
     nn = t.size
@@ -711,7 +712,7 @@ def _rk4_single(dyn: Dynamics, control: Control, t: np.ndarray, states: np.ndarr
             return None
         try:
             xdot, out = dyn.rates_one(xs, u)
-        except (DomainError, InputError):
+        except KERNEL_FAILURES:
             return None
         if not all(map(math.isfinite, xdot)):
             return None

@@ -154,6 +154,42 @@ def test_scalar_kernel_equals_the_array_path(cfg, smooth, direct, model):
         np.testing.assert_allclose(dyn.rk4_step(x[None], [[u]], 0.2)[0], one, rtol=0)
 
 
+def test_a_subclass_with_its_own_equations_is_not_flown_by_the_inherited_kernel(cfg, smooth):
+    class Thrusting(ZeroMoment):
+        """Zero moment plus a constant thrust acceleration of 10 ft/s² (no rates_one of its own)."""
+
+        def _evaluate(self, x, u, derivatives):
+            ev = super()._evaluate(x, u, derivatives)
+            ev.xdot[:, 4] += 10.0
+            return ev
+
+    base = dynamics_from_config(cfg, "zero-moment", smooth)
+    dyn = Thrusting(aero=smooth, g=base.g, limits=base.limits)
+    assert base.has_kernel and not dyn.has_kernel
+    x = np.array([0.0, 55000.0, 0.04, 0.02, 4800.0])
+    step = dyn.rk4_step(x, 0.001, 0.5)
+    np.testing.assert_array_equal(step, rk4_states(dyn, x[None], np.array([[0.001]]), 0.5)[0])
+    assert step[4] - base.rk4_step(x, 0.001, 0.5)[4] == pytest.approx(5.0, rel=0.01)  # 10 ft/s² × 0.5 s
+
+
+def test_float_failures_fall_back_to_the_array_path(cfg, smooth):
+    """v = 0 or θ = inf raise in float arithmetic; rk4_step then does what the array path does."""
+    dyn = dynamics_from_config(cfg, "full-state", smooth, limits=False)
+
+    def outcome(step):
+        try:
+            with np.errstate(all="ignore"):
+                return step().tolist()
+        except InputError as exc:
+            return str(exc)
+
+    for x in ([0.0, 55000.0, 0.04, 0.02, 0.0, 0.0], [0.0, 55000.0, np.inf, 0.02, 4800.0, 0.0]):
+        x = np.array(x)
+        kernel = outcome(lambda x=x: dyn.rk4_step(x, 0.1, 0.1))
+        assert kernel == outcome(lambda x=x: rk4_states(dyn, x[None], np.array([[0.1]]), 0.1)[0])
+        assert "must be finite" in str(kernel)  # here: the NaN/inf rates reach the aero model in stage 2
+
+
 def test_scalar_kernel_raises_what_the_array_path_raises(cfg, direct):
     dyn = dynamics_from_config(cfg, "zero-moment", direct)
     with pytest.raises(DomainError, match="altitude"):

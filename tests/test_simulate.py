@@ -231,6 +231,26 @@ def test_one_state_controls_equal_the_array_laws():
     assert TimeControl(lambda s: [1.0, 2.0]).one(0.0, x.tolist()) is None
 
 
+def test_user_control_with_keyword_only_hold_time(fcfg, direct):
+    """A Control subclass taking t_hold by keyword flies single runs and batches alike."""
+    from hvtfc.simulate import Control
+
+    class Ramp(Control):
+        label = "ramp"
+
+        def __call__(self, t, x, *, t_hold=None):
+            return np.full((np.shape(x)[0], 1), 1e-3 * t)
+
+    dyn = dynamics_from_config(fcfg, "zero-moment", direct)
+    x0 = start_state(fcfg, "zero-moment")
+    grid = time_grid(4.0, 1.0)
+    one = integrate_rk4(dyn, x0, Ramp(), grid)
+    both = integrate_rk4(dyn, np.stack([x0, x0]), Ramp(), grid)
+    assert one.completed
+    np.testing.assert_allclose(one.states, both.states[0], rtol=1e-12)
+    np.testing.assert_allclose(one.controls[:, 0], 1e-3 * grid)
+
+
 def test_feedback_law(direct):
     fb = AlphaFeedback(np.array([0.0, 10.0]), np.array([0.1, 0.2]), np.array([0.0, 0.1]), 2.0, 0.21)
     x = np.zeros((2, 6))

@@ -145,6 +145,31 @@ def test_tfc_point_kernels_equal_the_array_path(setup):
 
     with pytest.raises(DomainError, match="'mach'"):
         tfc.point_trimmed(60000.0, 2000.0, 0.05)
+    # not finite: the array path's message, naming the caller's input
+    from hvtfc.errors import InputError
+
+    with pytest.raises(InputError, match="velocity_fps"):
+        tfc.point_full(60000.0, float("nan"), 0.05, 0.1)
+    with pytest.raises(InputError, match="alpha"):
+        tfc.point_trimmed(60000.0, 5000.0, float("inf"))
+
+
+def test_single_run_at_zero_speed_stops_like_the_array_loop(setup):
+    """No limits, extrapolating fits, v = 0: float arithmetic would divide by zero."""
+    from hvtfc.dynamics import dynamics_from_config
+    from hvtfc.simulate import integrate_rk4, time_grid
+    from hvtfc.surrogates.models import load_aero
+
+    path, folder = setup
+    cfg = load_config(path)
+    dyn = dynamics_from_config(cfg, "zero-moment", load_aero("tfc", cfg, folder, outside="extrapolate"),
+                               limits=False)
+    x0 = np.array([0.0, 60000.0, 0.0, 0.0, 0.0])
+    with np.errstate(all="ignore"):
+        one = integrate_rk4(dyn, x0, q_profile(cfg), time_grid(1.0, 0.5))
+        batch = integrate_rk4(dyn, np.stack([x0, x0]), q_profile(cfg), time_grid(1.0, 0.5))
+    assert one.status == "stopped" and one.message == batch.messages[0]
+    assert "not finite" in one.message
 
 
 @pytest.mark.parametrize("model", ["zero-moment", "full-state"])

@@ -69,6 +69,8 @@ _SIN_REACH = tuple((math.factorial(2 * k + 1) * 2.0**-54) ** (1.0 / (2 * k)) for
 
 def _sin_poly(z: np.ndarray, terms: int) -> np.ndarray:
     """sin z by its first ``terms`` Taylor terms, in Horner form with in-place products."""
+    if terms == 1:  # |z| ≤ ~1.8e-8: sin z = z to rounding
+        return np.array(z, dtype=float, copy=True)
     z2 = z * z
     acc = z2 * _SIN_COEF[terms - 1]
     for c in _SIN_COEF[terms - 2:0:-1]:

@@ -119,10 +119,10 @@ class MachTFCAero(_Scaled):
         return AeroResult(values, mach, jac)
 
     # the scalar kernels: the same relations for one condition, in float arithmetic
-    def _point_freestream(self, z: float, v: float):
+    def _point_freestream(self, z: float, v: float, *others: float):
         atm = self.atmosphere
-        if not atm.z_min_ft <= z <= atm.z_max_ft:
-            return None  # outside the atmosphere (or NaN): the array path raises
+        if not (atm.z_min_ft <= z <= atm.z_max_ft and math.isfinite(sum(others, v))):
+            return None  # outside the atmosphere, or not finite: the array path raises
         delta, phi = atm.ratios_scalar(z)
         return delta, phi, v / (atm.a_sl * math.sqrt(phi))
 
@@ -130,7 +130,7 @@ class MachTFCAero(_Scaled):
         return t_ratios[2] if self.smooth_temperature else max(t_ratios[0], t_ratios[1])
 
     def point_full(self, z, v, alpha, elevon):
-        fs = self._point_freestream(z, v)
+        fs = self._point_freestream(z, v, alpha, elevon)
         if fs is None:
             return super().point_full(z, v, alpha, elevon)
         delta, phi, mach = fs
@@ -139,7 +139,7 @@ class MachTFCAero(_Scaled):
         return delta * lift, delta * drag, delta * mom, phi * self.t_sl * tr, mach
 
     def point_trimmed(self, z, v, alpha):
-        fs = self._point_freestream(z, v)
+        fs = self._point_freestream(z, v, alpha)
         if fs is None:
             return super().point_trimmed(z, v, alpha)
         delta, phi, mach = fs
