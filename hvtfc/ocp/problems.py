@@ -80,12 +80,30 @@ def _section(cfg, number: int):
 
 
 def _rk4_pair(dyn: Dynamics, dt: float):
+    """The discrete dynamics and its Jacobians, remembering the last batch of each.
+
+    One DPIP iteration asks for the RK4 step and its Jacobians at the same
+    nodes several times (the dynamics, then every next-state constraint);
+    the last batched call is kept (inputs copied, compared by value) and
+    answered again. Single-state calls (the rollouts) are not kept.
+    """
+    last: dict[str, tuple] = {}
+
+    def remembered(key, X, U, compute):
+        X, U = np.asarray(X, dtype=float), np.asarray(U, dtype=float)
+        if X.ndim != 2 or X.shape[0] == 1:
+            return compute(X, U)
+        hit = last.get(key)
+        if hit is None or not (np.array_equal(hit[0], X) and np.array_equal(hit[1], U)):
+            hit = last[key] = (X.copy(), U.copy(), compute(X, U))
+        out = hit[2]  # copies out, so a caller writing into them cannot change the memory
+        return tuple(a.copy() for a in out) if isinstance(out, tuple) else out.copy()
+
     def f(X, U, k):
-        return dyn.rk4_step(X, U, dt)
+        return remembered("f", X, U, lambda A, B: dyn.rk4_step(A, B, dt))
 
     def f_jac(X, U, k):
-        _, fx, fu = dyn.rk4_step(X, U, dt, jacobian=True)
-        return fx, fu
+        return remembered("jac", X, U, lambda A, B: dyn.rk4_step(A, B, dt, jacobian=True)[1:])
 
     return f, f_jac
 

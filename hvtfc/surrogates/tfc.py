@@ -30,6 +30,7 @@ output units per input unit, a Hessian entry per product of input units.
 
 from __future__ import annotations
 
+import functools
 import itertools
 import math
 from collections.abc import Callable, Mapping, Sequence
@@ -623,12 +624,18 @@ def _khatri_rao(mats: list[np.ndarray], bufs: Sequence[np.ndarray], c: int) -> n
     return acc
 
 
+@functools.cache
+def _bonnet(n: int) -> tuple[tuple[float, float], ...]:
+    """Coefficients ((2k+1)/(k+1), k/(k+1)) of Bonnet's recurrence for P_2 … P_{n-1}."""
+    return tuple(((2 * k + 1) / (k + 1), k / (k + 1)) for k in range(1, n - 1))
+
+
 def _legendre_list(z: float, n: int) -> np.ndarray:
     """P_0(z) … P_{n-1}(z) at one point (Bonnet's recurrence in scalar arithmetic)."""
     v = [1.0, z][:n]
     p0, p1 = 1.0, z
-    for k in range(1, n - 1):
-        p0, p1 = p1, ((2 * k + 1) * z * p1 - k * p0) / (k + 1)
+    for a, b in _bonnet(n):
+        p0, p1 = p1, a * z * p1 - b * p0
         v.append(p1)
     return np.array(v)
 

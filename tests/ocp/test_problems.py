@@ -150,3 +150,25 @@ def test_direct_model_solves_ocp1_and_agrees_with_tfc(solutions, direct_ocp1):
     assert direct_ocp1.result.hessian == "gauss-newton"
     assert direct_ocp1.result.cost == pytest.approx(solutions[1].result.cost, rel=0.02)
     np.testing.assert_allclose(direct_ocp1.result.U, solutions[1].result.U, atol=5e-3)
+
+
+def test_remembered_rk4_batches_are_fresh_copies_of_the_same_numbers(cfg, tfc_aero):
+    """The discrete dynamics answer a repeated batch from memory, never a stale or shared array."""
+    ocp = build_ocp(2, cfg, tfc_aero)
+    pb, dyn, dt = ocp.problem, ocp.dynamics, ocp.times[1] - ocp.times[0]
+    X = np.tile(ocp.problem.x0, (4, 1)) + np.array([0.0, 100.0, 0.0, 0.01, 10.0]) * np.arange(4)[:, None]
+    U = np.full((4, 1), 0.002)
+    k = np.arange(4)
+    fx, fu = pb.dynamics_jac(X, U, k)
+    _, fx_ref, fu_ref = dyn.rk4_step(X, U, dt, jacobian=True)
+    np.testing.assert_array_equal(fx, fx_ref)
+    np.testing.assert_array_equal(fu, fu_ref)
+    fx[:] = 0.0  # a caller writing into the result ...
+    again, _ = pb.dynamics_jac(X, U, k)
+    np.testing.assert_array_equal(again, fx_ref)  # ... does not change what comes back
+    X2 = X.copy()
+    X2[0, 1] += 1.0
+    np.testing.assert_array_equal(pb.dynamics_jac(X2, U, k)[0], dyn.rk4_step(X2, U, dt, jacobian=True)[1])
+    nxt = pb.dynamics(X, U, k)
+    nxt[:] = 0.0
+    np.testing.assert_array_equal(pb.dynamics(X, U, k), dyn.rk4_step(X, U, dt))
