@@ -223,6 +223,26 @@ def _weak_shock(m2, theta, gamma: float, newton_steps: int = 1):
     return x.reshape(shape), detached.reshape(shape), s.reshape(shape)
 
 
+def _shock_p_ratio(mn2, g: float):
+    """P₂/P₁ across a shock whose normal Mach number squared is ``mn2`` (floats or arrays)."""
+    return 1.0 + 2.0 * g / (g + 1.0) * (mn2 - 1.0)
+
+
+def _normal_shock(mn2, g: float):
+    """(P₂/P₁, T₂/T₁, M²_n2) across a shock of normal Mach number squared ``mn2`` (floats or arrays)."""
+    t_ratio = ((1.0 + (g - 1.0) / 2.0 * mn2) * (2.0 * g / (g - 1.0) * mn2 - 1.0)) / (
+        (g + 1.0) ** 2 / (2.0 * (g - 1.0)) * mn2
+    )
+    mn2_after = (mn2 + 2.0 / (g - 1.0)) / (2.0 * g / (g - 1.0) * mn2 - 1.0)
+    return _shock_p_ratio(mn2, g), t_ratio, mn2_after
+
+
+def _plain_streams(mach: np.ndarray, *others: np.ndarray) -> bool:
+    """More than one point, every value finite and every Mach number supersonic: the fast paths' case."""
+    return mach.size > 1 and bool(np.isfinite(mach).all() and (mach > 1.0).all()) and all(
+        np.isfinite(a).all() for a in others)
+
+
 def oblique_shock(mach, theta, gamma: float = 1.4, check: bool = True,
                   with_beta: bool = True) -> dict[str, np.ndarray]:
     """Weak oblique shock turning a stream of Mach ``mach`` by ``theta`` > 0 [rad].
@@ -260,13 +280,7 @@ def oblique_shock(mach, theta, gamma: float = 1.4, check: bool = True,
             f"deflection {theta[bad].flat[0]:.6g} rad at Mach {mach[bad].flat[0]:.6g}{_where(bad)} "
             f"exceeds the attached-shock limit {tmax[bad].flat[0]:.6g} rad (detached shock)"
         )
-    mn2 = m2 * x
-    g = gamma
-    p_ratio = 1.0 + 2.0 * g / (g + 1.0) * (mn2 - 1.0)
-    t_ratio = ((1.0 + (g - 1.0) / 2.0 * mn2) * (2.0 * g / (g - 1.0) * mn2 - 1.0)) / (
-        (g + 1.0) ** 2 / (2.0 * (g - 1.0)) * mn2
-    )
-    mn2_after = (mn2 + 2.0 / (g - 1.0)) / (2.0 * g / (g - 1.0) * mn2 - 1.0)
+    p_ratio, t_ratio, mn2_after = _normal_shock(m2 * x, gamma)
     # sin(β − θ) = sin β cos θ − cos β sin θ, from sin²β and sin²θ: an attached
     # shock has 0 ≤ θ < π/2 and β ≤ π/2, so every square root is the positive one
     sin_bt = np.sqrt(x * (1.0 - s2)) - np.sqrt((1.0 - x) * s2)
@@ -480,10 +494,7 @@ def _turn_both_ways(mach, pressure, temperature, theta, gamma: float = 1.4):
         return (turn(mach, pressure, temperature, theta, gamma)[1],
                 turn(mach, pressure, temperature, -theta, gamma)[1])
 
-    if mach.size <= 1 or not (
-        np.isfinite(mach).all() and (mach > 1.0).all() and np.isfinite(pressure).all()
-        and np.isfinite(temperature).all() and np.isfinite(theta).all()
-    ):
+    if not _plain_streams(mach, pressure, temperature, theta):
         return by_turn()
     a = np.abs(theta)
     m2 = mach * mach
@@ -496,10 +507,7 @@ def _turn_both_ways(mach, pressure, temperature, theta, gamma: float = 1.4):
         idx = np.flatnonzero(flag & (a > NO_TURN))
         if idx.size and (a.take(idx) > theta_max(mach.take(idx), gamma)).any():
             return by_turn()
-    p_shock = m2 * x  # M² sin²β, then P₂ = P (1 + 2γ/(γ+1) (M² sin²β − 1)) as in oblique_shock
-    p_shock -= 1.0
-    p_shock *= 2.0 * gamma / (gamma + 1.0)
-    p_shock += 1.0
+    p_shock = _shock_p_ratio(m2 * x, gamma)  # M² sin²β is the normal Mach number squared
     p_shock *= pressure
     p_exp = expansion(mach, a, gamma, check=False)["p_ratio"]
     p_exp *= pressure
@@ -584,12 +592,7 @@ def _turn_one(m: float, p: float, t: float, theta: float, gamma: float) -> tuple
                 beta -= (math.atan(rr) - theta) / fp
         sb = math.sin(beta)
         x = min(1.0, max(inv, sb * sb))
-        mn2 = m2 * x
-        p_ratio = 1.0 + 2.0 * g / (g + 1.0) * (mn2 - 1.0)
-        t_ratio = ((1.0 + (g - 1.0) / 2.0 * mn2) * (2.0 * g / (g - 1.0) * mn2 - 1.0)) / (
-            (g + 1.0) ** 2 / (2.0 * (g - 1.0)) * mn2
-        )
-        mn2_after = (mn2 + 2.0 / (g - 1.0)) / (2.0 * g / (g - 1.0) * mn2 - 1.0)
+        p_ratio, t_ratio, mn2_after = _normal_shock(m2 * x, g)
         sin_bt = math.sqrt(x) * math.cos(theta) - math.sqrt(1.0 - x) * math.sin(theta)
         return math.sqrt(mn2_after) / sin_bt, p * p_ratio, t * t_ratio
     if theta < -NO_TURN:
@@ -642,7 +645,7 @@ def pressure_and_slope(mach, pressure, theta, gamma: float = 1.4):
         w = (g + 1.0 - 2.0 * x) * mc + 2.0
         du = 2.0 * mc * cot - mx1 / (x * x * cot)
         dtheta_dx = (du * w + 2.0 * mc * u) / (w * w + u * u)
-        p2[comp] = pc * (1.0 + 2.0 * g / (g + 1.0) * (mc * x - 1.0))
+        p2[comp] = pc * _shock_p_ratio(mc * x, g)
         slope[comp] = pc * 2.0 * g / (g + 1.0) * mc / dtheta_dx
     exp = theta < -NO_TURN
     if exp.any():

@@ -20,6 +20,7 @@ from hvtfc.physics.gasdynamics import (
     NO_TURN,
     _check_supersonic,
     _expansion_pressures,
+    _plain_streams,
     _sin_cos,
     _turn_both_ways,
     turn,
@@ -89,9 +90,7 @@ def body_panels(vehicle: Vehicle, mach, alpha, p_inf, t_inf, gamma: float = 1.4)
     v = vehicle
     _, p_u, t_u = turn(mach, p_inf, t_inf, v.tau_u - alpha, gamma)
     m_l, p_l, t_l = turn(mach, p_inf, t_inf, v.tau_l + alpha, gamma)
-    if m_l.size > 1 and v.tau_l > NO_TURN and v.tau_a > NO_TURN and (
-        np.isfinite(m_l).all() and (m_l > 1.0).all() and np.isfinite(p_l).all() and np.isfinite(t_l).all()
-    ):
+    if v.tau_l > NO_TURN and v.tau_a > NO_TURN and _plain_streams(m_l, p_l, t_l):
         # nacelle, then aft: two successive expansions of the lower stream, whose
         # Prandtl-Meyer angles add up (one forward ν instead of two)
         p_n, p_a = _expansion_pressures(m_l, p_l, (v.tau_l, v.tau_a), gamma)
