@@ -382,6 +382,13 @@ def _point_mass_rates(xdot, x, q, c, s, lift, drag, m, g) -> None:
     xdot[:, IV] = -drag / m - g * s
 
 
+def _point_mass_rates_one(x, q: float, lift: float, drag: float, m: float, g: float) -> list[float]:
+    """:func:`_point_mass_rates` for one state (a sequence of floats), as a list."""
+    v, gam = x[IV], x[ITHETA] - x[IALPHA]
+    c, s = math.cos(gam), math.sin(gam)
+    return [v * c, v * s, q, (g * c - lift / m) / v + q, -drag / m - g * s]
+
+
 def _point_mass_jacobian(fx, x, c, s, lift, jl, jd, m, g) -> None:
     """Their state partials, given the aero partials ``jl``, ``jd`` (axis 0: z, v, α, …)."""
     v = x[:, IV]
@@ -449,12 +456,10 @@ class FullState(Dynamics):
         return u[:, 0]
 
     def rates_one(self, x, u):
-        _, z, theta, alpha, v, q = x
-        lift, drag, mom, t_max, mach = self.aero.point_full(z, v, alpha, u)
-        m, g = self.mass, self.g
-        gam = theta - alpha
-        c, s = math.cos(gam), math.sin(gam)
-        return [v * c, v * s, q, (g * c - lift / m) / v + q, -drag / m - g * s, mom / self.iyy], (u, t_max, mach)
+        lift, drag, mom, t_max, mach = self.aero.point_full(x[IZ], x[IV], x[IALPHA], u)
+        rates = _point_mass_rates_one(x, x[IQ], lift, drag, self.mass, self.g)
+        rates.append(mom / self.iyy)
+        return rates, (u, t_max, mach)
 
 
 @dataclass(frozen=True)
@@ -493,12 +498,8 @@ class ZeroMoment(Dynamics):
         return aero["elevon"]
 
     def rates_one(self, x, u):
-        _, z, theta, alpha, v = x
-        lift, drag, elevon, t_max, mach = self.aero.point_trimmed(z, v, alpha)
-        m, g = self.mass, self.g
-        gam = theta - alpha
-        c, s = math.cos(gam), math.sin(gam)
-        return [v * c, v * s, u, (g * c - lift / m) / v + u, -drag / m - g * s], (elevon, t_max, mach)
+        lift, drag, elevon, t_max, mach = self.aero.point_trimmed(x[IZ], x[IV], x[IALPHA])
+        return _point_mass_rates_one(x, u, lift, drag, self.mass, self.g), (elevon, t_max, mach)
 
 
 MODELS = {"full-state": FullState, "zero-moment": ZeroMoment}

@@ -630,21 +630,24 @@ def _bonnet(n: int) -> tuple[tuple[float, float], ...]:
     return tuple(((2 * k + 1) / (k + 1), k / (k + 1)) for k in range(1, n - 1))
 
 
-def _legendre_list(z: float, n: int) -> np.ndarray:
+def _legendre_values(z: float, n: int) -> list[float]:
     """P_0(z) … P_{n-1}(z) at one point (Bonnet's recurrence in scalar arithmetic)."""
     v = [1.0, z][:n]
     p0, p1 = 1.0, z
     for a, b in _bonnet(n):
         p0, p1 = p1, a * z * p1 - b * p0
         v.append(p1)
-    return np.array(v)
+    return v
+
+
+def _legendre_list(z: float, n: int) -> np.ndarray:
+    """:func:`_legendre_values` as an array."""
+    return np.array(_legendre_values(z, n))
 
 
 def _legendre_rows_one(z: float, n: int, order: int) -> np.ndarray:
     """:func:`legendre_rows` for one point, by the same recurrences in scalar arithmetic."""
-    v = [1.0, z][:n]
-    for k in range(1, n - 1):
-        v.append(((2 * k + 1) * z * v[k] - k * v[k - 1]) / (k + 1))
+    v = _legendre_values(z, n)
     out = [v]
     if order >= 1:
         d1 = [0.0, 1.0][:n]
