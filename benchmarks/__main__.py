@@ -20,6 +20,7 @@ from rich.table import Table
 
 import benchmarks
 from benchmarks.common import default_cfg
+from hvtfc.report.html import benchmark_met
 
 
 def main(argv=None) -> int:
@@ -56,12 +57,8 @@ def main(argv=None) -> int:
         t.add_column(c, justify="right" if c != "benchmark" else "left")
     for r in rows:
         med, tgt = r["median_s"], r["target_s"]
-        checks = []
-        if med is not None and tgt is not None:
-            checks.append(med <= tgt)
-        if r.get("target_ratio") is not None and r["ratio"] is not None:
-            checks.append(r["ratio"] >= r["target_ratio"])
-        met = "—" if not checks else ("yes" if all(checks) else "NO")
+        ok = benchmark_met(r)
+        met = "—" if ok is None else ("yes" if ok else "NO")
         t.add_row(
             r["name"], _fmt(med), _fmt(tgt), met, str(r["baseline"] or "—"),
             _fmt(r["baseline_median_s"]), "—" if r["ratio"] is None else f"{r['ratio']:.1f}×",

@@ -9,6 +9,7 @@ import typer
 from hvtfc.cli import app
 from hvtfc.cli.common import console, info, print_json, run_stage_cli, state, table
 from hvtfc.errors import InputError
+from hvtfc.pipeline.stages_ocp import BETWEEN_NODES
 
 
 def _problems(text: str) -> list[int]:
@@ -88,13 +89,13 @@ def solve_ocp(
     body = []
     for row in rows:
         viol = dict(row["refly_violations"] or {})
-        between = viol.pop("no_fly_between_nodes_ft", None)
+        between = viol.pop(BETWEEN_NODES, None)
         worst = ", ".join(f"{k} {v:.3g}" for k, v in viol.items() if v > 0) or "none"
         body.append([row["problem"], row["aero"], "yes" if row["converged"] else "NO", row["iterations"],
                      row["thesis_iterations"], row["time_s"], row["thesis_time_s"], row["cost"],
                      row["thesis_cost"], row["refly_cost"], worst, "—" if between is None else between,
                      row["stop_reason"]])
     console.print(table("Table 4.2: DPIP solutions (thesis beside); re-flown through the panel model", cols, body, "{:.4g}"))
-    if any("no_fly_between_nodes_ft" in (r["refly_violations"] or {}) for r in rows):
+    if any(BETWEEN_NODES in (r["refly_violations"] or {}) for r in rows):
         console.print("The no-fly constraints hold at the nodes (MODEL.md §10); between nodes, 1 s and about "
                       "5,000 ft apart, the re-flown path is sampled ten times per interval and may dip inside.")

@@ -20,6 +20,11 @@ from hvtfc.report import thesis_tables as tt
 SECTIONS = ("constants", "atmosphere", "vehicle", "domains", "simulation", "ocp1", "ocp2", "ocp3", "solve")
 
 
+#: The re-flight's key for OCP 2's deepest no-fly incursion between nodes [ft] (not a
+#: violation of the constraints, which MODEL.md §10 sets at the nodes).
+BETWEEN_NODES = "no_fly_between_nodes_ft"
+
+
 def refly(cfg, sol: OCPSolution) -> dict:
     """Fly a solution's controls through the panel model with the adaptive integrator.
 
@@ -54,7 +59,7 @@ def refly(cfg, sol: OCPSolution) -> dict:
         in1 = (xf >= o.above_x[0]) & (xf <= o.above_x[1])
         in2 = (xf >= o.below_x[0]) & (xf <= o.below_x[1])
         depth = np.concatenate([np.where(in1, o.above_z - zf, 0.0), np.where(in2, zf - o.below_z, 0.0)])
-        viol["no_fly_between_nodes_ft"] = float(max(0.0, depth.max()))
+        viol[BETWEEN_NODES] = float(max(0.0, depth.max()))
     out["violations"] = viol
     out["fine_t"], out["fine_states"] = traj.t, traj.states
     return out

@@ -33,6 +33,7 @@ import numpy as np
 from hvtfc import __version__
 from hvtfc.errors import HvtfcError
 from hvtfc.io import atomic_write
+from hvtfc.pipeline.stages_ocp import BETWEEN_NODES
 from hvtfc.report import thesis_tables as tt
 
 #: the stages whose artifacts the report reads, and what each holds
@@ -708,7 +709,7 @@ def section_ocp(ocp, cfg, figs: FigureSet, missing: dict) -> Section:
     for r in checks:
         r["refly_pct"] = pct_diff(r.get("refly_cost"), r.get("cost"))
         viol = dict(r.get("refly_violations") or {})
-        r["between_ft"] = viol.pop("no_fly_between_nodes_ft", None)
+        r["between_ft"] = viol.pop(BETWEEN_NODES, None)
         r["viol_text"] = _violations(viol) if viol else "—"
     if checks:
         s.items.append(Table(
@@ -779,6 +780,15 @@ def _yesno(d: dict | None) -> str:
     return ", ".join(f"{CARLEMAN_SHORT.get(k, k).split(' (')[0]} {'yes' if d[k] else 'no'}" for k in keys)
 
 
+def benchmark_met(r: dict) -> bool | None:
+    """Whether a bench.json row meets its targets (time ≤ target_s, ratio ≥ target_ratio); None without any."""
+    med, tgt = _f(r.get("median_s")), _f(r.get("target_s"))
+    got, want = _f(r.get("ratio")), _f(r.get("target_ratio"))
+    checks = ([] if med is None or tgt is None else [med <= tgt]) + (
+        [] if got is None or want is None else [got >= want])
+    return all(checks) if checks else None
+
+
 def section_bench(bench, note: str, figs: FigureSet, artifacts: Path, make_figures: bool) -> Section:
     s = Section("benchmarks", "Benchmarks")
     if bench is None:
@@ -786,11 +796,7 @@ def section_bench(bench, note: str, figs: FigureSet, artifacts: Path, make_figur
         return s
     rows = [dict(r) for r in bench]
     for r in rows:
-        med, tgt = _f(r.get("median_s")), _f(r.get("target_s"))
-        got, want = _f(r.get("ratio")), _f(r.get("target_ratio"))
-        checks = ([] if med is None or tgt is None else [med <= tgt]) + (
-            [] if got is None or want is None else [got >= want])
-        r["met"] = all(checks) if checks else None
+        r["met"] = benchmark_met(r)
     s.items.append(Table(
         "table-benchmarks", "Extra", "Benchmarks",
         "Median wall time of each benchmark (`make bench` writes bench.json; the benchmarks use the "
