@@ -113,6 +113,7 @@ class DispersionCfg:
     samples: int = bounded(1, 1_000_000)
     seed: int = bounded(0, 2**63 - 1)
     sigma: tuple[float, ...] = bounded(0.0, 1e6, length=6)
+    chunk_samples: int = bounded(1, 1_000_000)  # samples per batch chunk (the same chunks wherever they run)
 
 
 @dataclass(frozen=True)
@@ -261,6 +262,19 @@ class ClosedLoopCfg:
 
 
 @dataclass(frozen=True)
+class ExecutorCfg:
+    """Where simulate's dispersion batch and build-mesh's chunks run (hvtfc._executor).
+
+    Not part of any stage key: the results are the same wherever the chunks run."""
+
+    scheduler: str = bounded()  # tcp://HOST:PORT of an existing Dask cluster ("": embedded when needed)
+    workers: int = bounded(0, 4096)  # embedded LocalCluster worker processes (0: one per core); > 0 asks for Dask
+    retries: int = bounded(0, 100)  # extra attempts of a chunk that raised or whose worker died
+    dispersion_min_samples: int = bounded(1, 1_000_000_000)  # from here a dispersion batch runs on Dask
+    mesh_chunk_bytes: int = bounded(1_000_000, 2**50)  # a mesh needing more working memory [B] runs in chunks
+
+
+@dataclass(frozen=True)
 class Config:
     """The whole configuration; ``source`` is the file it came from."""
 
@@ -280,6 +294,7 @@ class Config:
     solve: SolveCfg
     carleman: CarlemanCfg
     closed_loop: ClosedLoopCfg
+    executor: ExecutorCfg
     source: str = "<memory>"
 
     def section(self, *names: str) -> dict:

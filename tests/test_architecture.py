@@ -15,7 +15,7 @@ ROOT = Path(__file__).resolve().parents[1] / "hvtfc"
 #: layer or lower ones. The library (up to ocp) knows nothing of the thesis, the
 #: pipeline, the report or the command line.
 LAYERS = {
-    "hvtfc": 0, "errors": 0, "_checks": 0, "_memory": 0, "config": 0, "io": 0,
+    "hvtfc": 0, "errors": 0, "_checks": 0, "_memory": 0, "_executor": 0, "config": 0, "io": 0,
     "physics": 1,
     "kernels": 2,
     "surrogates": 3,

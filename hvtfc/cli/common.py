@@ -242,3 +242,36 @@ def run_stage_cli(name: str, options: dict | None = None):
         why = f"; {result.note}" if result.note else ""
         info(f"{name}: built {result.path} in {dt:.2f} s{why}")
     return result
+
+
+#: help of the executor options of the batch commands (simulate, build-mesh)
+WORKERS_HELP = ("run the batch on an embedded Dask LocalCluster with this many worker processes, ≥ 1 "
+                "(sets executor.workers; the results are the same to the bit) [default: in this process, "
+                "or one worker per core when the batch is large].")
+SCHEDULER_HELP = ("the tcp://HOST:PORT address of an existing Dask scheduler to run the batch on (sets executor.scheduler; "
+                  "an unreachable one is an error within seconds).")
+
+
+def use_executor(workers: int | None, scheduler: str | None) -> None:
+    """Point the config's ``[executor]`` at ``--workers`` / ``--scheduler`` (not part of any stage key).
+
+    Args:
+        workers: worker processes of the embedded cluster (>= 1), or None.
+        scheduler: ``tcp://HOST:PORT`` of an existing Dask scheduler, or None; checked here, so an
+            unreachable one is one line within :data:`hvtfc._executor.CONNECT_TIMEOUT_S`.
+    """
+    import dataclasses
+
+    if workers is None and not scheduler:
+        return
+    if workers is not None and workers < 1:
+        raise InputError(f"--workers {workers} is invalid; expected an integer >= 1")
+    if scheduler:
+        from hvtfc._executor import probe
+
+        probe(scheduler)
+    cfg = config()
+    e = cfg.executor
+    e = dataclasses.replace(e, workers=e.workers if workers is None else int(workers),
+                            scheduler=scheduler or e.scheduler)
+    _STATE._config = dataclasses.replace(cfg, executor=e)

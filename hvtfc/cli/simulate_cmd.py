@@ -22,6 +22,8 @@ import typer
 from hvtfc.aero import registry
 from hvtfc.cli.app import app
 from hvtfc.cli.common import (
+    SCHEDULER_HELP,
+    WORKERS_HELP,
     config,
     console,
     err_console,
@@ -30,6 +32,7 @@ from hvtfc.cli.common import (
     print_json,
     progress_bar,
     run_stage_cli,
+    use_executor,
     show_table,
     state,
 )
@@ -284,6 +287,10 @@ def simulate(
     samples: Annotated[
         int | None, Opt(help="Scenario mode: dispersion sample count, ≥ 1 [default: the config's].")
     ] = None,
+    workers: Annotated[int | None, Opt("--workers", "-w", help="Scenario mode: " + WORKERS_HELP.replace(
+        "the batch", "the dispersion batch"))] = None,
+    scheduler: Annotated[str | None, Opt("--scheduler", help="Scenario mode: " + SCHEDULER_HELP.replace(
+        "the batch", "the dispersion batch"))] = None,
     json_out: Annotated[bool, Opt("--json", help="Both modes: print one JSON object on stdout.")] = False,
     model: Annotated[
         str | None, Opt(metavar="zero-moment|full-state",
@@ -323,8 +330,10 @@ def simulate(
 ):
     """Simulate trajectories: the thesis's scenarios (Tables 2.4, 3.5, 3.6) or one run.
 
-    Two modes. Scenario mode (no --model; options --scenario, --samples): runs the 'simulate'
-    stage (cached in trajectories.h5) and prints the tables beside the thesis's. Tool mode
+    Two modes. Scenario mode (no --model; options --scenario, --samples, --workers, --scheduler):
+    runs the 'simulate' stage (cached in trajectories.h5) and prints the tables beside the thesis's;
+    a dispersion batch of executor.dispersion_min_samples or more runs on Dask, in chunks of
+    simulation.dispersion.chunk_samples (the same results wherever it runs). Tool mode
     (--model and the options marked 'Tool mode'): flies one trajectory and writes it to
     --output. A run that leaves a model's domain (alpha limit, Mach range, untrimmable) stops
     there and keeps what it computed.
@@ -336,6 +345,9 @@ def simulate(
       hvtfc simulate --model zero-moment --aero tfc --control 0 --tf 30 --json
     """
     if model is not None:
+        for name, val in (("--workers", workers), ("--scheduler", scheduler)):
+            if val is not None:
+                raise InputError(f"{name} belongs to scenario mode (the dispersion batch): drop --model")
         _tool(model, aero, control, tf, start, output, vehicle, integrator, hold, json_out,
               control_file, hold_last)
         return
@@ -343,4 +355,5 @@ def simulate(
                       ("--start", start), ("--output", output)):
         if val is not None:
             raise InputError(f"{name} belongs to tool mode: give --model too")
+    use_executor(workers, scheduler)
     _scenarios(scenario, samples, json_out)

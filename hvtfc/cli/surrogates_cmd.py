@@ -6,7 +6,16 @@ import typer
 
 from hvtfc.cli.aero_cmd import AERO_UNITS
 from hvtfc.cli.app import app
-from hvtfc.cli.common import console, print_json, run_stage_cli, show_table, state
+from hvtfc.cli.common import (
+    SCHEDULER_HELP,
+    WORKERS_HELP,
+    console,
+    print_json,
+    run_stage_cli,
+    show_table,
+    state,
+    use_executor,
+)
 from hvtfc.errors import InputError
 
 #: units of compare's JSON keys (the thesis_* columns share their column's unit).
@@ -18,8 +27,15 @@ COMPARE_UNITS = {
 
 
 @app.command("build-mesh")
-def build_mesh():
-    """Panel-method values on the Chebyshev–Gauss–Lobatto meshes (full state, zero moment, four input)."""
+def build_mesh(
+    workers: int = typer.Option(None, "--workers", "-w", help=WORKERS_HELP.replace("run the batch", "Build the mesh in chunks")),
+    scheduler: str = typer.Option(None, "--scheduler", help=SCHEDULER_HELP.replace("the tcp", "The tcp").replace("the batch", "the mesh's chunks")),
+):
+    """Panel-method values on the Chebyshev–Gauss–Lobatto meshes (full state, zero moment, four input).
+
+    A mesh larger than executor.mesh_chunk_bytes of working memory is built in chunks on Dask
+    (embedded LocalCluster, or --scheduler); --workers or --scheduler asks for that at any size."""
+    use_executor(workers, scheduler)
     run_stage_cli("build-mesh")
 
 

@@ -25,15 +25,39 @@ def build_mesh(cfg, inputs, options, progress, artifacts=None):
         options: its options (see the stage's ``defaults`` in :data:`hvtfc.pipeline.stages.STAGES`).
         progress: ``progress(description, fraction)`` callback.
         artifacts: the artifacts folder (default ``artifacts``).
+
+    A mesh whose panel evaluation needs more than ``executor.mesh_chunk_bytes``
+    of working memory, or every mesh when the config's ``[executor]`` asks for
+    Dask (``--workers``, ``--scheduler``), is built in chunks on the executor
+    (:mod:`hvtfc.surrogates.mesh_chunks`); the values are the same to the bit.
     """
-    m = cfg.mesh
-    built = meshes.build_all(
-        cfg, meshes.cgl_axes, {"full": m.full_state, "trim": m.zero_moment, "four": m.four_input}, progress
-    )
+    built = _meshes(cfg, progress)
     data, units = meshes.flatten(built)
     meta = {k: [len(a) for a in v["axes"].values()] for k, v in built.items()}
     return StageOutput(data, units, {"mesh_sizes": meta})
 
+
+def _meshes(cfg, progress) -> dict[str, dict]:
+    """The three meshes, in this process or in chunks on the executor (see :func:`build_mesh`)."""
+    import os
+
+    from hvtfc import _executor
+    from hvtfc._memory import check_fits
+    from hvtfc.surrogates import mesh_chunks
+
+    m, e = cfg.mesh, cfg.executor
+    sizes = {"full": m.full_state, "trim": m.zero_moment, "four": m.four_input}
+    shapes = {k: (n,) * len(meshes.domains(cfg, k)) for k, n in sizes.items()}
+    keys = {"full": "full_state", "trim": "zero_moment", "four": "four_input"}
+    what = ", ".join(f"config mesh.{keys[k]} = {n}" for k, n in sizes.items())
+    check_fits(what, mesh_chunks.output_bytes(shapes), "use fewer mesh points")
+    big = any(mesh_chunks.working_bytes(k, s) > e.mesh_chunk_bytes for k, s in shapes.items())
+    executor = _executor.from_config(cfg, big)
+    if not executor.dask:
+        return meshes.build_all(cfg, meshes.cgl_axes, sizes, progress)
+    axes = {k: meshes.cgl_axes(cfg, k, n) for k, n in sizes.items()}
+    share = 2 * (executor.workers or os.cpu_count() or 1)  # two chunks a worker: the slow ones even out
+    return mesh_chunks.build(cfg, axes, executor, e.mesh_chunk_bytes, share, progress)
 
 
 # --------------------------------------------------------------------- fit-xi

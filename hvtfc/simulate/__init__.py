@@ -36,7 +36,7 @@ from hvtfc.simulate.controls import (
     parse_expression,
 )
 from hvtfc.simulate.fixed_step import integrate_rk4
-from hvtfc.simulate.trajectory import Trajectory, TrajectoryBatch
+from hvtfc.simulate.trajectory import Trajectory, TrajectoryBatch, stack_batches
 
 
 def simulate(
@@ -89,5 +89,6 @@ __all__ = [
     "integrate_rk4",
     "parse_expression",
     "simulate",
+    "stack_batches",
     "time_grid",
 ]

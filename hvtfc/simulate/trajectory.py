@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
@@ -120,4 +121,25 @@ class TrajectoryBatch:
         )
 
 
-__all__ = ["Trajectory", "TrajectoryBatch"]
+def stack_batches(parts: list[TrajectoryBatch], wall_time: float | None = None) -> TrajectoryBatch:
+    """Batches of one model on one time grid as one, rows in the order of ``parts``.
+
+    Args:
+        parts: the batches (the chunks of one batch run), at least one.
+        wall_time: the whole run's wall time [s] (default: the parts' sum).
+    """
+    if not parts:
+        raise InputError("stack_batches needs at least one batch")
+    first = parts[0]
+    for p in parts[1:]:
+        if p.t.shape != first.t.shape or not np.array_equal(p.t, first.t):
+            raise InputError("stack_batches: the batches have different time grids; expected one grid")
+    cat = {name: np.concatenate([getattr(p, name) for p in parts])
+           for name in ("states", "controls", "elevon", "t_max", "mach", "last", "status")}
+    return dataclasses.replace(
+        first, **cat, messages=[m for p in parts for m in p.messages],
+        wall_time=float(sum(p.wall_time for p in parts) if wall_time is None else wall_time),
+    )
+
+
+__all__ = ["Trajectory", "TrajectoryBatch", "stack_batches"]

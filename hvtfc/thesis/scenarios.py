@@ -34,6 +34,7 @@ from hvtfc.simulate import (
     constant_control,
     cosine_control,
     simulate,
+    stack_batches,
 )
 
 #: aerodynamic methods flown by the method-error scenario, per model (Table 3.6): every
@@ -361,11 +362,48 @@ def method_error(
     return rows, runs, notes
 
 
+def fly_dispersed(payload, starts) -> TrajectoryBatch:
+    """One chunk of the dispersion batch: zero-moment runs from ``starts`` ``(b, 5)`` (an executor task).
+
+    Args:
+        payload: ``(cfg, aero)``: the loaded config and the aero model.
+        starts: the chunk's start states ``(b, 5)`` [ft, ft, rad, rad, ft/s].
+    """
+    cfg, aero = payload
+    return run_model(cfg, "zero-moment", aero, q_profile(cfg), cfg.simulation.zero_moment_tf, x0=starts,
+                     label="dispersed start, zero moment")
+
+
+def _dispersion_batch(cfg, aero, starts, executor, progress) -> TrajectoryBatch:
+    """The batch from ``starts`` in chunks of ``simulation.dispersion.chunk_samples``, on ``executor``."""
+    import time
+
+    from hvtfc import _executor
+
+    n = starts.shape[0]
+    bounds = _executor.split(n, cfg.simulation.dispersion.chunk_samples)
+    if executor is None:
+        executor = _executor.from_config(cfg, big=n >= cfg.executor.dispersion_min_samples)
+    if len(bounds) == 1 and not executor.dask:  # the whole batch here: progress within it
+        return run_model(cfg, "zero-moment", aero, q_profile(cfg), cfg.simulation.zero_moment_tf, x0=starts,
+                         progress=progress, label="dispersed start, zero moment")
+    progress(f"dispersion: {len(bounds)} chunks, {executor.describe()}", 0.0)
+    t0 = time.perf_counter()
+    parts = _executor.map_chunks(
+        fly_dispersed, (cfg, aero), [starts[lo:hi] for lo, hi in bounds], executor,
+        progress=lambda done, total: progress(f"dispersion: {done}/{total} chunks", done / total),
+        label="dispersion-chunk",
+        describe=lambda i, _c: f"dispersion chunk {i + 1} of {len(bounds)} (samples {bounds[i][0]} to "
+                               f"{bounds[i][1] - 1})")
+    return stack_batches(parts, time.perf_counter() - t0)
+
+
 def dispersion(
     cfg,
     samples: int | None = None,
     aero: AeroModel | None = None,
     progress: Progress | None = None,
+    executor=None,
 ) -> tuple[TrajectoryBatch, dict]:
     """Zero-moment runs from dispersed start states, all at once (batch RK4).
 
@@ -377,11 +415,18 @@ def dispersion(
     final downrange and altitude mean and standard deviation [ft], largest
     deviation from the nominal run [ft]).
 
+    The batch runs in chunks of ``dispersion.chunk_samples`` samples, the
+    same chunks wherever they run, so the results do not depend on the
+    executor: in this process, or on Dask (:mod:`hvtfc._executor`) when the
+    config's ``[executor]`` asks for it or the batch has at least
+    ``executor.dispersion_min_samples`` samples.
+
     Args:
         cfg: the loaded config.
         samples: number of dispersed cases (default: the config's).
         aero: the aero model (default: the panel method).
         progress: optional ``progress(description, fraction)`` callback.
+        executor: where the chunks run (an :class:`hvtfc._executor.Executor`; default: the config's rule).
     """
     s = cfg.simulation
     d = s.dispersion
@@ -397,8 +442,7 @@ def dispersion(
     sig = np.array(d.sigma[:5], dtype=float)
     starts = x0 + rng.standard_normal((n, 5)) * sig
     starts[0] = x0
-    batch = run_model(cfg, "zero-moment", aero, q_profile(cfg), s.zero_moment_tf, x0=starts,
-                      progress=progress, label="dispersed start, zero moment")
+    batch = _dispersion_batch(cfg, aero, starts, executor, progress or no_progress)
     ok = batch.completed
     fin = batch.states[ok, -1]
     nominal = batch.states[0]
@@ -516,6 +560,7 @@ __all__ = [
     "ScenarioResults",
     "dispersion",
     "elevon_profile",
+    "fly_dispersed",
     "max_position_error",
     "method_error",
     "model_dt",
