@@ -67,7 +67,8 @@ def plan(shapes: dict[str, tuple[int, ...]], chunk_bytes: float, min_chunks: int
         n0 = shape[0]
         k = 1
         if kind in CUT:
-            k = max(min_chunks, math.ceil(working_bytes(kind, shape) / chunk_bytes))
+            fits = [m for m in range(1, n0 + 1) if working_bytes(kind, (m, *shape[1:])) <= chunk_bytes]
+            k = max(min_chunks, math.ceil(n0 / max(fits, default=1)))
         out += [(kind, lo, hi) for lo, hi in _executor.split(n0, math.ceil(n0 / min(k, n0)))]
     return out
 
