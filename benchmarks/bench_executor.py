@@ -12,13 +12,16 @@ Rows, each with a stable ``id`` (ratio = baseline time / ours):
   one and of two worker processes, cluster start-up included; baseline: the
   same chunks in this process (the numpy batch path), measured in the same
   run. The two-worker row also carries its speed-up over one worker
-  (``scaling_1_to_2``) and whether the three batches are identical to the bit.
+  (``scaling_1_to_2``), the time of the same samples as one unchunked numpy
+  batch (``one_batch_s``: what chunking costs in this process) and whether the
+  three chunked batches are identical to the bit.
 
 One timing each (the batches take tens of seconds; the machine is shared).
 """
 
 from __future__ import annotations
 
+import dataclasses
 import time
 
 import numpy as np
@@ -63,6 +66,9 @@ def dispersion_rows(cfg, n: int) -> list[dict]:
     t_here, here = _timed(cfg, n, IN_PROCESS)
     t_one, one = _timed(cfg, n, Executor(True, 1))
     t_two, two = _timed(cfg, n, Executor(True, 2))
+    whole = dataclasses.replace(cfg, simulation=dataclasses.replace(cfg.simulation, dispersion=dataclasses.replace(
+        cfg.simulation.dispersion, chunk_samples=n)))
+    t_whole, _ = _timed(whole, n, IN_PROCESS)  # the batch as one numpy batch (no chunks)
     same = all(np.array_equal(here.states, b.states, equal_nan=True) and np.array_equal(here.last, b.last)
                for b in (one, two))
     chunks = -(-n // cfg.simulation.dispersion.chunk_samples)
@@ -73,7 +79,7 @@ def dispersion_rows(cfg, n: int) -> list[dict]:
             samples=n, chunks=chunks, workers=1),
         row(f"{name}, 2 worker processes", t_two, base, t_here, id="simulate-dispersion-dask",
             samples=n, chunks=chunks, workers=2, one_worker_s=t_one, scaling_1_to_2=t_one / t_two,
-            identical=bool(same)),
+            one_batch_s=t_whole, identical=bool(same)),
     ]
 
 
