@@ -271,7 +271,7 @@ class ExecutorCfg:
     workers: int = bounded(0, 4096)  # embedded LocalCluster worker processes (0: one per core); > 0 asks for Dask
     retries: int = bounded(0, 100)  # extra attempts of a chunk that raised or whose worker died
     dispersion_min_samples: int = bounded(1, 1_000_000_000)  # from here a dispersion batch runs on Dask
-    mesh_chunk_bytes: int = bounded(1_000_000, 2**50)  # a mesh needing more working memory [B] runs in chunks
+    mesh_chunk_bytes: int = bounded(1, 2**50)  # a mesh needing more working memory [B] runs in chunks
 
 
 @dataclass(frozen=True)

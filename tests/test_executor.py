@@ -113,12 +113,29 @@ def _same_batch(a, b):
     assert list(a.status) == list(b.status) and a.messages == b.messages
 
 
-def test_dispersion_on_two_workers_is_the_in_process_batch_bit_for_bit(smoke_cfg, client):
+def _count_clusters(monkeypatch) -> list:
+    """The ``workers`` of every cluster the executor connects to from now on."""
+    started = []
+
+    def connect(scheduler=None, workers=None, _real=_executor.connect):
+        started.append(workers)
+        return _real(scheduler, workers)
+
+    monkeypatch.setattr(_executor, "connect", connect)
+    return started
+
+
+def test_dispersion_on_two_workers_is_the_in_process_batch_bit_for_bit(smoke_cfg, monkeypatch):
     from hvtfc.thesis.scenarios import dispersion
 
     cfg = _short(smoke_cfg, 2)
-    here, s_here = dispersion(cfg, 7)  # chunks of 3, 2, 2 (nearly equal) one after the other
-    there, s_there = dispersion(cfg, 7, executor=Executor(dask=True, workers=2))  # its own cluster
+    started = _count_clusters(monkeypatch)
+    here, s_here = dispersion(cfg, 7)  # chunks of 3, 2, 2 (nearly equal) one after the other, here
+    assert started == []
+    # from executor.dispersion_min_samples samples on, the batch goes to an embedded cluster by itself
+    big = dataclasses.replace(cfg, executor=dataclasses.replace(cfg.executor, dispersion_min_samples=7, workers=2))
+    there, s_there = dispersion(big, 7)
+    assert started == [2]
     assert here.states.shape[0] == 7 and here.completed.all()
     _same_batch(here, there)
     assert {k: v for k, v in s_here.items() if k != "time_s"} == {k: v for k, v in s_there.items() if k != "time_s"}
@@ -162,14 +179,14 @@ def test_mesh_plan_cuts_within_the_budget_and_covers_every_node():
     assert [c for c in plan(shapes, 1e12) if c[0] == "trim"] == [("trim", 0, 30)]
 
 
-def test_meshes_in_chunks_on_two_workers_are_the_in_process_meshes_bit_for_bit(smoke_cfg, client):
+def test_meshes_in_chunks_on_two_workers_are_the_in_process_meshes_bit_for_bit(smoke_cfg):
     from hvtfc.surrogates import mesh_chunks, meshes
 
     m = smoke_cfg.mesh
     sizes = {"full": m.full_state, "trim": m.zero_moment, "four": m.four_input}
     whole = meshes.build_all(smoke_cfg, meshes.cgl_axes, sizes)
     axes = {k: meshes.cgl_axes(smoke_cfg, k, n) for k, n in sizes.items()}
-    chunked = mesh_chunks.build(smoke_cfg, axes, Executor(dask=True), 1e6, min_chunks=3)
+    chunked = mesh_chunks.build(smoke_cfg, axes, Executor(dask=True, workers=2), 1e6, min_chunks=3)
     here = mesh_chunks.build(smoke_cfg, axes, Executor(), 1e6, min_chunks=5)
     assert list(chunked) == list(whole) == ["full", "trim", "four"]
     for kind in whole:
@@ -179,30 +196,31 @@ def test_meshes_in_chunks_on_two_workers_are_the_in_process_meshes_bit_for_bit(s
             np.testing.assert_array_equal(here[kind]["values"][name], v, err_msg=f"{kind}/{name}")
 
 
+def _same_mesh(a, b):
+    assert a.key == b.key  # where it ran is not part of the key
+    for kind in ("full", "trim", "four"):
+        assert sorted(a.group(kind)) == sorted(b.group(kind))
+        for name, v in a.group(kind).items():
+            np.testing.assert_array_equal(b.group(kind)[name], v, err_msg=f"{kind}/{name}")
+
+
 def test_build_mesh_with_two_workers_writes_the_same_artifact(run_cli, tmp_path, monkeypatch):
     from hvtfc.pipeline.stage import run_stage
     from hvtfc.pipeline.store import read_artifact
 
     cfg = load_config(SMOKE)
     run_stage("build-mesh", cfg, tmp_path / "here")
-    started = []
-
-    def connect(scheduler=None, workers=None, _real=_executor.connect):
-        started.append(workers)
-        return _real(scheduler, workers)
-
-    monkeypatch.setattr(_executor, "connect", connect)
+    started = _count_clusters(monkeypatch)
     code, _, err = run_cli("--config", SMOKE, "--artifacts", tmp_path / "dask", "build-mesh", "--workers", 2)
     assert code == 0, err
     assert started == [2]  # it ran on an embedded cluster of two workers
-    a = read_artifact(tmp_path / "here" / "mesh.h5", stage="build-mesh")
-    b = read_artifact(tmp_path / "dask" / "mesh.h5", stage="build-mesh")
-    assert a.key == b.key  # where it ran is not part of the key
-    names = sorted(a.group("full")) + sorted(a.group("four"))
-    assert names and sorted(a.group("full")) == sorted(b.group("full"))
-    for kind in ("full", "trim", "four"):
-        for name, v in a.group(kind).items():
-            np.testing.assert_array_equal(b.group(kind)[name], v, err_msg=f"{kind}/{name}")
+    here = read_artifact(tmp_path / "here" / "mesh.h5", stage="build-mesh")
+    _same_mesh(here, read_artifact(tmp_path / "dask" / "mesh.h5", stage="build-mesh"))
+    # a mesh above executor.mesh_chunk_bytes goes to the embedded cluster in chunks by itself
+    big = dataclasses.replace(cfg, executor=dataclasses.replace(cfg.executor, mesh_chunk_bytes=100_000, workers=0))
+    run_stage("build-mesh", big, tmp_path / "big")
+    assert started == [2, None]  # None: one worker per core
+    _same_mesh(here, read_artifact(tmp_path / "big" / "mesh.h5", stage="build-mesh"))
 
 
 # ------------------------------------------------------------------ command-line errors
