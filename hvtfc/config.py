@@ -182,6 +182,7 @@ class OCP1Cfg(_OCPCommon):
 @dataclass(frozen=True)
 class OCP2Cfg(_OCPCommon):
     flyable: FlyableCfg = bounded()  # noqa: RUF009
+    zone_search_tol: float = bounded(1e-14, 1e3)  # KKT tolerance of the solves that settle the zone node sets
     above_x: tuple[float, float] = bounded(-1e9, 1e9, length=2)  # zone 1 x range [ft]
     above_z: float = bounded(0.0, 282152.0)  # zone 1: z >= above_z [ft]
     below_x: tuple[float, float] = bounded(-1e9, 1e9, length=2)  # zone 2 x range [ft]

@@ -170,4 +170,34 @@ def sweep_k(qz_all, qzz_all, fz_all, fzz_all, has_fzz, vx0, vxx0, reg, ku, kmat_
     return 0, dv
 
 
-__all__ = ["sweep_k"]
+@njit
+def stationarity_k(fx, fu, qx, qu, vx):
+    """``max_k |q_u,k + f_u,kᵀ λ_(k+1)|`` with the costate ``λ_k = q_x,k + f_x,kᵀ λ_(k+1)``, ``λ_K = vx``.
+
+    The compiled form of :func:`hvtfc.ocp.dpip.backward.stationarity` (the
+    same sums, node by node from the last): ``fx`` ``(K, n, n)``, ``fu``
+    ``(K, n, m)``, ``qx`` ``(K, n)``, ``qu`` ``(K, m)``, ``vx`` ``(n,)``.
+    """
+    K, n = qx.shape
+    m = qu.shape[1]
+    lam = vx.copy()
+    nxt = np.empty(n)
+    worst = 0.0
+    for k in range(K - 1, -1, -1):
+        for j in range(m):
+            g = qu[k, j]
+            for i in range(n):
+                g += fu[k, i, j] * lam[i]
+            a = abs(g)
+            if a > worst:  # (a NaN never wins, as in Python's max)
+                worst = a
+        for j in range(n):
+            acc = qx[k, j]
+            for i in range(n):
+                acc += fx[k, i, j] * lam[i]
+            nxt[j] = acc
+        lam[:] = nxt
+    return worst
+
+
+__all__ = ["stationarity_k", "sweep_k"]

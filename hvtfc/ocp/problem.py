@@ -102,22 +102,9 @@ FD_REL_STEP_HESS = _EPS ** (1.0 / 4.0)
 """Default relative step when differencing a finite-difference Jacobian (about 1.2e-4)."""
 
 _OPTIONAL_CALLABLES = (
-    "dynamics_point",
-    "terminal_cost",
-    "dynamics_jac",
-    "dynamics_hess",
-    "stage_cost_grad",
-    "stage_cost_hess",
-    "terminal_cost_grad",
-    "terminal_cost_hess",
-    "ineq",
-    "ineq_jac",
-    "ineq_hess",
-    "eq",
-    "eq_jac",
-    "terminal_eq",
-    "terminal_eq_jac",
-    "in_domain",
+    "dynamics_point", "terminal_cost", "dynamics_jac", "dynamics_hess", "stage_cost_grad",
+    "stage_cost_hess", "terminal_cost_grad", "terminal_cost_hess", "ineq", "ineq_jac", "ineq_hess",
+    "eq", "eq_jac", "terminal_eq", "terminal_eq_jac", "in_domain", "feedback_rollout",
 )
 
 
@@ -163,6 +150,11 @@ class Problem:
         a trajectory that fails it.
     name:
         Label used in messages.
+    feedback_rollout:
+        Optional fast (compiled) forward pass of a line-search trial,
+        ``(X, U, ku, Ku, step, Xn, Un) -> j``: fills ``Xn[:j+1]``, ``Un[:j]`` with
+        ``Un[k] = U[k] + step ku[k] + Ku[k] (Xn[k] - X[k])``, ``Xn[k+1] = f(Xn[k], Un[k], k)``
+        and returns ``j``; the solver steps nodes ``j ..`` itself, so it may stop anywhere.
     ineq_names, eq_names, terminal_eq_names:
         Optional labels of the rows of ``ineq``, ``eq`` and ``terminal_eq``
         (used in messages, e.g. "infeasible: constraint ``name`` stays
@@ -193,6 +185,7 @@ class Problem:
     ineq_names: Sequence[str] | None = None
     eq_names: Sequence[str] | None = None
     terminal_eq_names: Sequence[str] | None = None
+    feedback_rollout: Callable[..., int] | None = None
 
     def __post_init__(self) -> None:
         x0 = np.array(self.x0, dtype=float)
@@ -428,8 +421,15 @@ def rollout(problem: Problem, U: ArrayLike) -> Array:
         raise InputError(f"U must have shape (N-1, m) = ({problem.N - 1}, m), got {U.shape}")
     X = np.empty((problem.N, problem.n))
     X[0] = problem.x0
+    start = 0
+    if problem.feedback_rollout is not None:  # the fast forward pass with zero gains: u = U
+        K, m = U.shape
+        ref = np.zeros((K + 1, problem.n))
+        ref[0] = problem.x0  # (the rollout starts from the reference's first state)
+        start = int(problem.feedback_rollout(ref, U, np.zeros((K, m)), np.zeros((K, m, problem.n)), 0.0,
+                                             X, np.empty_like(U)))
     point = problem.dynamics_point
-    for k in range(problem.N - 1):
+    for k in range(start, problem.N - 1):
         if point is not None:
             X[k + 1] = point(X[k], U[k], k)
         else:

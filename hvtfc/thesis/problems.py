@@ -36,8 +36,10 @@ import numpy as np
 from hvtfc._memory import check_fits
 from hvtfc.dynamics import IALPHA, IV, IX, IZ, Dynamics, dynamics_from_config
 from hvtfc.errors import DomainError, InputError
-from hvtfc.ocp.dpip import Options, Result, solve
+from hvtfc.ocp.dpip import Options, Result, WarmStart, solve
+from hvtfc.ocp.compiled import CompiledStep
 from hvtfc.ocp.problem import (
+    FD_REL_STEP_JAC,
     LastBatchMemo,
     Problem,
     control_box_constraint,
@@ -100,15 +102,19 @@ def _section(cfg, number: int):
     return {1: cfg.ocp1, 2: cfg.ocp2, 3: cfg.ocp3}[number]
 
 
-def _rk4_pair(dyn: Dynamics, dt: float):
+def _rk4_pair(dyn: Dynamics, dt: float, fast: CompiledStep | None = None):
     """The discrete dynamics and its Jacobians, each behind a :class:`LastBatchMemo`.
 
     One DPIP iteration asks for the RK4 step and its Jacobians at the same
     nodes several times (the dynamics, then every next-state constraint);
-    the memos compute each batch once.
+    the memos compute each batch once. With ``fast`` (the Mach TFC model) the
+    batches run in compiled code (:class:`~hvtfc.ocp.compiled.CompiledStep`).
     """
-    step = LastBatchMemo(lambda X, U: dyn.rk4_step(X, U, dt))
-    jac = LastBatchMemo(lambda X, U: dyn.rk4_step(X, U, dt, jacobian=True)[1:])
+    if fast is not None:
+        step, jac = LastBatchMemo(fast.step), LastBatchMemo(fast.jacobians)
+    else:
+        step = LastBatchMemo(lambda X, U: dyn.rk4_step(X, U, dt))
+        jac = LastBatchMemo(lambda X, U: dyn.rk4_step(X, U, dt, jacobian=True)[1:])
 
     def f(X, U, k):
         return step(X, U)
@@ -119,13 +125,23 @@ def _rk4_pair(dyn: Dynamics, dt: float):
     return f, f_jac
 
 
-def _rk4_point(dyn: Dynamics, dt: float):
+def _rk4_point(dyn: Dynamics, dt: float, fast: CompiledStep | None = None):
     """The RK4 step of one state ``(n,)`` with its control ``(1,)``: the rollouts' single-point kernel."""
+    if fast is not None:
+        return lambda x, u, k: fast.point(x, u)
 
     def f_point(x, u, k):
         return dyn.step_one(x, float(u[0]), dt)
 
     return f_point
+
+
+def _compiled_terms(fast: CompiledStep | None, setup) -> dict:
+    """The problem's compiled forward pass and second partials, when its step is the plain compiled RK4."""
+    if fast is None or setup.x0.size != setup.dyn.n:  # none for OCP 1's rate-augmented state
+        return {}
+    return {"feedback_rollout": fast.rollout,
+            "dynamics_hess": lambda X, U, k: fast.hessians(X, U, FD_REL_STEP_JAC)}
 
 
 def _mach_and_grad(dyn: Dynamics, X):
@@ -299,7 +315,7 @@ def _ocp2(cfg, aero, setup: _Setup, zones):
     u0 = np.zeros((s.nodes - 1, 1))
     if zones is None:
         flight = Problem(x0=setup.x0, N=s.nodes, dynamics=f, stage_cost=cost["stage_cost"],
-                         dynamics_point=_rk4_point(setup.dyn, setup.dt))
+                         dynamics_point=setup.f_point)
         X = rollout(flight, u0)
         zones = zone_masks(cfg, X[:, IX]) if setup.fly is None else flyable_masks(cfg, setup.sampler, X, u0)
     node_zones, between = (zones, None) if setup.fly is None else zones
@@ -337,7 +353,7 @@ INEQ_NAMES = {
 
 
 def build_ocp(number: int, cfg, aero, *, zones=None, hessian: str | None = None,
-              max_iter: int | None = None, variant: str = "thesis") -> OCP:
+              max_iter: int | None = None, variant: str = "thesis", compiled: bool = True) -> OCP:
     """OCP ``number`` (1, 2 or 3) with aerodynamics ``aero``, every parameter from ``cfg``.
 
     Args:
@@ -349,6 +365,9 @@ def build_ocp(number: int, cfg, aero, *, zones=None, hessian: str | None = None,
         hessian: ``full`` or ``gauss-newton`` (default: the config's ``hessian``, or
             ``hessian_direct`` for a model differentiated numerically, the panel model).
         max_iter: DPIP iteration limit (default: the config's).
+        compiled: with the Mach TFC model, step, Jacobians, second partials and
+            the line search's rollouts in compiled code (:mod:`hvtfc.ocp.compiled`);
+            False: the array path throughout (the reference they are tested against).
     """
     if number not in PROBLEMS:
         raise InputError(f"problem {number!r} is unknown; allowed: 1, 2, 3")
@@ -358,16 +377,19 @@ def build_ocp(number: int, cfg, aero, *, zones=None, hessian: str | None = None,
     dt = s.tf / (s.nodes - 1)
     start = np.asarray(cfg.simulation.start, dtype=float)
     x0 = start[:dyn.n]
-    f, f_jac = _rk4_pair(dyn, dt)
+    fast = CompiledStep.for_model(dyn, dt) if compiled else None
+    f, f_jac = _rk4_pair(dyn, dt, fast)
     fly = variant_settings(cfg, number, variant)
     sampler = None if fly is None else Sampler(dyn, dt, fly.between, fly.samples)
     if sampler is not None and sampler.size:  # the step from the stages the points use (computed once)
         f, f_jac = (lambda X, U, k: sampler.step(X, U)), (lambda X, U, k: sampler.step_jacobians(X, U))
-    setup = _Setup(dyn, np.linspace(0.0, s.tf, s.nodes), dt, x0, f, f_jac, _rk4_point(dyn, dt), fly, sampler)
+        fast = None
+    setup = _Setup(dyn, np.linspace(0.0, s.tf, s.nodes), dt, x0, f, f_jac, _rk4_point(dyn, dt, fast), fly, sampler)
     cost, g, g_jac, u0, zones, setup = builder(cfg, aero, setup, zones)
     problem = Problem(x0=setup.x0, N=s.nodes, dynamics=setup.f, dynamics_jac=setup.f_jac, ineq=g, ineq_jac=g_jac,
                       in_domain=_in_domain(dyn), name=f"OCP {number}", dynamics_point=setup.f_point,
-                      ineq_names=INEQ_NAMES[number] if fly is None else None, **cost)
+                      ineq_names=INEQ_NAMES[number] if fly is None else None, **cost,
+                      **_compiled_terms(fast, setup))
     node_zones, between = zones if zones is not None else (None, None)
     return OCP(number, dyn, problem, setup.times, dt, u0, _options(cfg, number, hessian, max_iter, aero),
                zones=node_zones, variant=variant, sampler=sampler, between_zones=between)
@@ -469,6 +491,57 @@ def _same_zones(ocp: OCP, zones) -> bool:
     return bool(np.array_equal(zones[0], ocp.zones) and np.array_equal(zones[1], ocp.between_zones))
 
 
+@dataclass(frozen=True)
+class _Solved:
+    ocp: OCP
+    result: Result
+
+
+def _solve_settling_zones(number, cfg, aero, ocp: OCP, progress, max_outer: int, build: dict):
+    """DPIP on ``ocp``; for OCP 2 re-solved, warm, until its zone node sets are its own trajectory's.
+
+    OCP 2's first solve, from the zones of the initial flight, goes only to
+    ``ocp2.zone_search_tol``: its zones are re-evaluated on that solution,
+    and every later solve (the same problem finished, or the problem with
+    the new zones) goes to ``kkt_tol``, warm started from the previous one
+    (controls, duals, slacks and barrier). Returns (the last problem with its
+    result, the number of solves, whether the zones settled, the histories).
+    """
+    search = number == 2 and cfg.ocp2.zone_search_tol > ocp.options.kkt_tol
+    warm, outer, histories, settled = None, 0, [], True
+    while True:
+        outer += 1
+        opts = ocp.options
+        if search:
+            opts = dataclasses.replace(opts, kkt_tol=cfg.ocp2.zone_search_tol)
+        if progress is not None:  # the phase in words; no fraction of the iteration limit (issue 15.11)
+            phase = f"re-solve {outer - 1} (zones changed), " if outer > 1 else ""
+            opts = dataclasses.replace(
+                opts, callback=lambda info, ph=phase: progress(
+                    f"OCP {number} ({aero.name}) {ph}iteration {info.iteration}", 0.0
+                )
+            )
+        try:
+            res = solve(ocp.problem, ocp.u0 if warm is None else None, opts, warm=warm)
+        except DomainError as exc:
+            raise DomainError(f"OCP {number}: the initial flight leaves the model's domain: {exc}") from None
+        histories.append(res.history)
+        if number != 2 or not res.converged:
+            break
+        new_zones = _zones_of(cfg, ocp, res.X, res.U)
+        same = _same_zones(ocp, new_zones)
+        if same and not search:
+            break
+        if outer >= max_outer:
+            settled = same
+            break
+        warm = WarmStart.from_result(res)
+        search = False  # (a warm start below the loose solve's barrier floor would raise the barrier)
+        if not same:
+            ocp = build_ocp(number, cfg, aero, zones=new_zones, **build)
+    return _Solved(ocp, res), outer, settled, histories
+
+
 def solve_ocp(number: int, cfg, aero, *, hessian: str | None = None, max_iter: int | None = None,
               max_outer: int = 6, progress=None, variant: str = "thesis") -> OCPSolution:
     """Solve OCP ``number`` with DPIP; OCP 2 re-solves until its zone node sets settle.
@@ -484,37 +557,11 @@ def solve_ocp(number: int, cfg, aero, *, hessian: str | None = None, max_iter: i
     check_fits(f"config ocp{number}.nodes = {nodes}", 8e3 * nodes, "use fewer nodes")
     ocp = build_ocp(number, cfg, aero, hessian=hessian, max_iter=max_iter, variant=variant)
     uncontrolled = rollout(ocp.problem, ocp.u0)
-    u_start = ocp.u0
-    outer = 0
-    histories = []
-    settled = True
-    while True:
-        outer += 1
-        opts = ocp.options
-        if progress is not None:  # the phase in words; no fraction of the iteration limit (issue 15.11)
-            phase = f"re-solve {outer - 1} (zones changed), " if outer > 1 else ""
-            opts = dataclasses.replace(
-                opts, callback=lambda info, ph=phase: progress(
-                    f"OCP {number} ({aero.name}) {ph}iteration {info.iteration}", 0.0
-                )
-            )
-        try:
-            res = solve(ocp.problem, u_start, opts)
-        except DomainError as exc:
-            raise DomainError(f"OCP {number}: the initial flight leaves the model's domain: {exc}") from None
-        histories.append(res.history)
-        if number != 2 or not res.converged:
-            break
-        new_zones = _zones_of(cfg, ocp, res.X, res.U)
-        if _same_zones(ocp, new_zones):
-            break
-        if outer >= max_outer:
-            settled = False
-            break
-        ocp = build_ocp(number, cfg, aero, zones=new_zones, hessian=hessian, max_iter=max_iter, variant=variant)
-        # warm start from the previous controls (a small barrier start fails here:
-        # the changed zone nodes start infeasible and need the barrier's room)
-        u_start = res.U
+    res, outer, settled, histories = _solve_settling_zones(number, cfg, aero, ocp, progress, max_outer,
+                                                           dict(hessian=hessian, max_iter=max_iter,
+                                                                variant=variant))
+    ocp = res.ocp
+    res = res.result
     elapsed = time.perf_counter() - t0
     if res.X.shape[1] > ocp.dynamics.n:
         res = dataclasses.replace(res, X=res.X[:, :ocp.dynamics.n])

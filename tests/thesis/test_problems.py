@@ -168,9 +168,10 @@ def test_ocp_matches_slsqp_on_the_same_discrete_problem(cfg, solutions, tfc_aero
     """OCP 1 and 3: DPIP's optimum within 1e-4 of SLSQP's (exact sensitivities, cold start).
 
     Measured: OCP 1 2.2e-7, OCP 3 1.9e-5 (DPIP above: its barrier floor is kkt_tol / 10).
+    SLSQP runs on the array path (``compiled=False``), DPIP on the compiled one.
     """
     sol = solutions[number]
-    ocp = build_ocp(number, cfg, tfc_aero)
+    ocp = build_ocp(number, cfg, tfc_aero, compiled=False)
     ref = slsqp_reference(ocp.problem, ocp.u0, scale=scale)
     assert ref.status == 0, ref.message
     assert ref.max_violation <= 1e-9
@@ -230,8 +231,9 @@ def test_direct_model_solves_ocp1_and_agrees_with_tfc(cfg, solutions, direct_ocp
 
 
 def test_remembered_rk4_batches_are_fresh_copies_of_the_same_numbers(cfg, tfc_aero):
-    """The discrete dynamics answer a repeated batch from memory, never a stale or shared array."""
-    ocp = build_ocp(2, cfg, tfc_aero)
+    """The discrete dynamics answer a repeated batch from memory, never a stale or shared array
+    (on the array path, so each answer is bit-identical to the model's own step)."""
+    ocp = build_ocp(2, cfg, tfc_aero, compiled=False)
     pb, dyn, dt = ocp.problem, ocp.dynamics, ocp.times[1] - ocp.times[0]
     X = np.tile(ocp.problem.x0, (4, 1)) + np.array([0.0, 100.0, 0.0, 0.01, 10.0]) * np.arange(4)[:, None]
     U = np.full((4, 1), 0.002)

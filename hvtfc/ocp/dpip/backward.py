@@ -18,7 +18,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from hvtfc.kernels._jit import FLOAT_ERRORS
-from hvtfc.kernels.riccati import sweep_k
+from hvtfc.kernels.riccati import stationarity_k, sweep_k
 from hvtfc.ocp.dpip.evaluation import Derivatives
 from hvtfc.ocp.dpip.iterate import Point
 from hvtfc.ocp.dpip.options import Options
@@ -75,20 +75,15 @@ def augment(d: Derivatives, s: Array, lam_h: Array, lam_f: Array, rho: float, fu
 
 
 def stationarity(d: Derivatives, Q: Quad) -> float:
-    """``max |dL/du|`` with the exact costate recursion ``lam_k = q_x + f_x' lam_{k+1}``.
+    """``max |dL/du|`` with the exact costate recursion ``lam_k = q_x + f_x' lam_{k+1}``
+    (compiled: :func:`hvtfc.kernels.riccati.stationarity_k`).
 
     Args:
         d: the derivative bundle at the current trajectory.
         Q: the cost partials (:func:`augment`'s result).
     """
-    lam = Q.Vx
-    worst = 0.0
-    fx, fu, qx, qu = d.fx, d.fu, Q.qx, Q.qu
-    for k in range(fx.shape[0] - 1, -1, -1):
-        gu = qu[k] + fu[k].T @ lam
-        worst = max(worst, float(np.max(np.abs(gu))) if gu.size else 0.0)
-        lam = qx[k] + fx[k].T @ lam
-    return worst
+    c = np.ascontiguousarray
+    return float(stationarity_k(c(d.fx), c(d.fu), c(Q.qx), c(Q.qu), c(Q.Vx, dtype=float)))
 
 
 class CholeskyFailure(Exception):

@@ -98,14 +98,20 @@ def trial(ev: Evaluator, pt: Point, g: Gains, step: float, tau: float, infeasibl
 
 
 def _rollout(ev: Evaluator, pt: Point, g: Gains, step: float) -> tuple[Array, Array]:
-    """``u+ = u + step k + K (x+ - x)``, ``x+_{k+1} = f(x+_k, u+_k, k)``, domain-checked."""
+    """``u+ = u + step k + K (x+ - x)``, ``x+_{k+1} = f(x+_k, u+_k, k)``, domain-checked.
+
+    The problem's ``feedback_rollout`` (a compiled loop) does the nodes it can
+    first; this loop does the rest, one node at a time.
+    """
     Xn = np.empty_like(pt.X)
     Un = np.empty_like(pt.U)
     Xn[0] = pt.X[0]
     X, U, ku, Ku = pt.X, pt.U, g.ku, g.Ku
+    fast = ev.pb.feedback_rollout
+    start = 0 if fast is None else int(fast(X, U, ku, Ku, step, Xn, Un))
     try:
         with np.errstate(over="ignore", invalid="ignore"):
-            for k in range(ev.K):
+            for k in range(start, ev.K):
                 un = U[k] + step * ku[k] + Ku[k] @ (Xn[k] - X[k])
                 Un[k] = un
                 if not np.all(np.isfinite(un)):

@@ -1,0 +1,144 @@
+"""The RK4 step of a model with the Mach TFC aerodynamics, in compiled code, for the solver.
+
+:class:`CompiledStep` gives the discrete dynamics ``x⁺ = RK4(x, u, dt)`` of a
+:class:`~hvtfc.dynamics.FullState` or :class:`~hvtfc.dynamics.ZeroMoment`
+model whose aero model is :class:`~hvtfc.aero.surrogate.MachTFCAero` in the
+forms an optimal-control problem asks for (:mod:`hvtfc.ocp.problem`): the
+step of a batch of nodes, its exact Jacobians, central differences of those
+Jacobians (the second partials of the full backward pass) and the forward
+rollout of a line-search trial (:mod:`hvtfc.kernels.ocp`).
+
+The array path (:meth:`Dynamics.rk4_step <hvtfc.dynamics.Dynamics.rk4_step>`
+and its finite differences) stays the reference: a batch the kernels cannot
+finish (a strict fit's domain, the atmosphere's range, a value that is not
+finite) is evaluated by it whole, so errors and edge cases are its own; a
+rollout stops where the kernel stops and the solver's node-by-node loop goes
+on from there. ``tests/ocp/test_compiled.py`` holds each form to the
+array path.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from hvtfc.aero.surrogate import MachTFCAero
+from hvtfc.dynamics.models import Dynamics, FullState, ZeroMoment
+from hvtfc.kernels._jit import FLOAT_ERRORS
+from hvtfc.kernels.ocp import feedback_rollout_k, rk4_batch_k, rk4_hess_fd_batch_k, rk4_jac_batch_k
+from hvtfc.ocp.problem import fd_stage_jacobian
+
+__all__ = ["CompiledStep"]
+
+
+class CompiledStep:
+    """The compiled RK4 step of ``dyn`` over ``dt`` [s] (use :meth:`for_model`, which checks eligibility).
+
+    Args:
+        dyn: a :class:`~hvtfc.dynamics.FullState` or :class:`~hvtfc.dynamics.ZeroMoment`
+            model (exactly those classes) with the Mach TFC aero model.
+        dt: the step [s].
+    """
+
+    def __init__(self, dyn: Dynamics, dt: float) -> None:
+        self.dyn = dyn
+        self.dt = float(dt)
+        self.full = type(dyn) is FullState
+        self._args = (dyn.aero.kernel_pack(), self.full, float(dyn.mass),
+                      float(dyn.iyy) if self.full else 0.0, float(dyn.g), self.dt)
+
+    @classmethod
+    def for_model(cls, dyn: Dynamics, dt: float) -> CompiledStep | None:
+        """A :class:`CompiledStep` for ``dyn`` when the kernels cover it, else None.
+
+        Args:
+            dyn: the equations of motion with their aero model.
+            dt: the step [s].
+        """
+        if type(dyn) not in (FullState, ZeroMoment) or type(dyn.aero) is not MachTFCAero:
+            return None
+        return cls(dyn, dt)
+
+    def step(self, X: np.ndarray, U: np.ndarray) -> np.ndarray:
+        """``x⁺`` ``(R, n)`` at rows ``X`` ``(R, n)`` [state units], ``U`` ``(R, 1)`` [control unit]."""
+        X, U = _rows(X, U)
+        Xn = np.empty_like(X)
+        if _run(rk4_batch_k, *self._args, X, U, Xn):
+            return Xn
+        return self.dyn.rk4_step(X, U, self.dt)
+
+    def jacobians(self, X: np.ndarray, U: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``(Fx (R, n, n), Fu (R, n, 1))``: the exact partials of :meth:`step` at rows ``X``, ``U``."""
+        X, U = _rows(X, U)
+        R, n = X.shape
+        Xn, Fx, Fu = np.empty_like(X), np.empty((R, n, n)), np.empty((R, n, 1))
+        if _run(rk4_jac_batch_k, *self._args, X, U, Xn, Fx, Fu):
+            return Fx, Fu
+        return self.dyn.rk4_step(X, U, self.dt, jacobian=True)[1:]
+
+    def hessians(self, X: np.ndarray, U: np.ndarray, rel: float):
+        """``(Fxx, Fxu, Fuu)`` by central differences of :meth:`jacobians` (relative step ``rel``), symmetrised.
+
+        The arithmetic of the solver's own fallback
+        (:func:`hvtfc.ocp.problem.fd_stage_jacobian` of the Jacobian); shapes
+        ``(R, n, n, n)``, ``(R, n, n, 1)``, ``(R, n, 1, 1)``.
+
+        Args:
+            X: states ``(R, n)``.
+            U: controls ``(R, 1)``.
+            rel: relative step (step of component j: ``rel · max(1, |z_j|)``).
+        """
+        X, U = _rows(X, U)
+        R, n = X.shape
+        H = np.empty((R, n, n + 1, n + 1))
+        if not _run(rk4_hess_fd_batch_k, *self._args, X, U, float(rel), H):
+            H = _hess_by_arrays(self.jacobians, X, U, rel)
+        return H[..., :n, :n], H[..., :n, n:], H[..., n:, n:]
+
+    def point(self, x: np.ndarray, u: np.ndarray) -> np.ndarray:
+        """``x⁺`` ``(n,)`` of one state ``x`` ``(n,)`` and control ``u`` ``(1,)``."""
+        return self.step(np.asarray(x, dtype=float)[None], np.asarray(u, dtype=float).reshape(1, 1))[0]
+
+    def rollout(self, X, U, ku, Ku, step: float, Xn, Un) -> int:
+        """The compiled forward pass of a trial (:func:`hvtfc.kernels.ocp.feedback_rollout_k`).
+
+        Fills ``Xn`` ``(K + 1, n)`` and ``Un`` ``(K, 1)`` for the nodes it
+        completes and returns their count (0 when the kernels run as Python
+        and meet a float error: the caller's loop then does every node).
+
+        Args:
+            X: current states ``(K + 1, n)``.
+            U: current controls ``(K, 1)``.
+            ku: feedforward gains ``(K, 1)``.
+            Ku: feedback gains ``(K, 1, n)``.
+            step: effective step length.
+            Xn: trial states ``(K + 1, n)``, written.
+            Un: trial controls ``(K, 1)``, written.
+        """
+        try:
+            return int(feedback_rollout_k(*self._args, X, U, ku, Ku, float(step), Xn, Un))
+        except FLOAT_ERRORS:
+            return 0
+
+
+def _rows(X, U):
+    X = np.ascontiguousarray(X, dtype=np.float64)
+    U = np.ascontiguousarray(U, dtype=np.float64).reshape(X.shape[0], 1)
+    return X, U
+
+
+def _run(kernel, *args) -> bool:
+    try:
+        return bool(kernel(*args))
+    except FLOAT_ERRORS:  # only when the kernels run as Python (NUMBA_DISABLE_JIT)
+        return False
+
+
+def _hess_by_arrays(jacobians, X, U, rel):
+    def jz(A, B, _k):
+        fx, fu = jacobians(A, B)
+        return np.concatenate([fx, fu], axis=-1)
+
+    k = np.arange(X.shape[0])
+    hx, hu = fd_stage_jacobian(jz, X, U, k, rel)
+    H = np.concatenate([hx, hu], axis=-1)
+    return 0.5 * (H + np.swapaxes(H, -1, -2))

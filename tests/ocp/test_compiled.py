@@ -1,0 +1,158 @@
+"""The compiled discrete dynamics and forward pass (hvtfc.ocp.compiled) against the array path.
+
+Every form the solver uses (batch step, exact Jacobians, differenced second
+partials, one state, the line search's feedback rollout) is held to the
+numpy path (:meth:`hvtfc.dynamics.Dynamics.rk4_step` and
+:func:`hvtfc.ocp.problem.fd_stage_jacobian`) at random states across the
+trim domain; then DPIP on OCP 1-3 is run both ways with the same options and
+must take the same iterates.
+"""
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from hvtfc.dynamics import IALPHA, IV, IZ
+from hvtfc.errors import DomainError
+from hvtfc.ocp.compiled import CompiledStep, _hess_by_arrays
+from hvtfc.ocp.dpip import solve
+from hvtfc.ocp.problem import FD_REL_STEP_JAC
+from hvtfc.pipeline.aero_loading import load_aero
+from hvtfc.thesis.problems import build_ocp, solve_ocp
+
+
+@pytest.fixture(scope="module")
+def tfc_aero(cfg, default_artifacts):
+    return load_aero("tfc", cfg, default_artifacts, outside="extrapolate")
+
+
+@pytest.fixture(scope="module")
+def strict_aero(cfg, default_artifacts):
+    return load_aero("tfc", cfg, default_artifacts)
+
+
+def _states(cfg, ocp, rng, rows):
+    """Random states around the problem's start: z, α and v spread across the trim domain."""
+    X = np.tile(ocp.problem.x0, (rows, 1))
+    X[:, IZ] = rng.uniform(50_000.0, 90_000.0, rows)
+    X[:, IALPHA] = rng.uniform(*cfg.domains.trim_alpha, rows)
+    X[:, IV] = rng.uniform(5_500.0, 6_500.0, rows)
+    X[:, 2] = X[:, IALPHA] + rng.uniform(-0.05, 0.05, rows)  # θ: a flight-path angle of ±0.05 rad
+    return X
+
+
+def _controls(number, rng, rows):
+    return (rng.uniform(-0.2, 0.2, (rows, 1)) if number == 1 else rng.uniform(-0.01, 0.01, (rows, 1)))
+
+
+@pytest.mark.parametrize("number", [1, 2])
+def test_step_jacobians_and_hessians_match_the_array_path(cfg, tfc_aero, number):
+    """Measured: step 1.7e-14 (a component near zero; 1.5e-16 elsewhere), Jacobians 7e-13, differenced Hessians 3e-11 (relative to their largest entry)."""
+    ocp = build_ocp(number, cfg, tfc_aero, compiled=False)
+    dyn, dt = ocp.dynamics, ocp.dt
+    fast = CompiledStep.for_model(dyn, dt)
+    rng = np.random.default_rng(7 + number)
+    X, U = _states(cfg, ocp, rng, 64), _controls(number, rng, 64)
+    ref = dyn.rk4_step(X, U, dt)
+    np.testing.assert_allclose(fast.step(X, U), ref, rtol=1e-12, atol=1e-15)
+    _, gx, gu = dyn.rk4_step(X, U, dt, jacobian=True)
+    fx, fu = fast.jacobians(X, U)
+    np.testing.assert_allclose(fx, gx, rtol=0.0, atol=1e-11 * np.abs(gx).max())
+    np.testing.assert_allclose(fu, gu, rtol=0.0, atol=1e-11 * np.abs(gu).max())
+    H = _hess_by_arrays(lambda A, B: dyn.rk4_step(A, B, dt, jacobian=True)[1:], X, U, FD_REL_STEP_JAC)
+    n = dyn.n
+    for got, want in zip(fast.hessians(X, U, FD_REL_STEP_JAC),
+                         (H[..., :n, :n], H[..., :n, n:], H[..., n:, n:]), strict=True):
+        np.testing.assert_allclose(got, want, rtol=0.0, atol=1e-9 * np.abs(H).max())
+    x, u = X[5], U[5]
+    np.testing.assert_allclose(fast.point(x, u), ref[5], rtol=1e-12, atol=1e-15)
+
+
+def test_a_batch_the_kernels_cannot_finish_is_the_array_paths(cfg, strict_aero):
+    """Outside a strict fit's domain the compiled step gives the array path's own error."""
+    ocp = build_ocp(2, cfg, strict_aero, compiled=False)
+    fast = CompiledStep.for_model(ocp.dynamics, ocp.dt)
+    X = np.tile(ocp.problem.x0, (3, 1))
+    X[1, IV] = 12_000.0  # Mach about 12: outside the fits' Mach interval
+    U = np.zeros((3, 1))
+    with pytest.raises(DomainError, match="mach") as compiled:
+        fast.step(X, U)
+    with pytest.raises(DomainError, match="mach") as array:
+        ocp.dynamics.rk4_step(X, U, ocp.dt)
+    assert str(compiled.value) == str(array.value)
+    with pytest.raises(DomainError, match="mach"):
+        fast.jacobians(X, U)
+
+
+def test_only_the_plain_models_with_the_mach_tfc_are_compiled(cfg, tfc_aero, default_artifacts):
+    ocp = build_ocp(2, cfg, load_aero("direct", cfg, default_artifacts))
+    assert CompiledStep.for_model(ocp.dynamics, ocp.dt) is None
+    assert ocp.problem.feedback_rollout is None
+    assert build_ocp(2, cfg, tfc_aero).problem.feedback_rollout is not None
+    assert build_ocp(2, cfg, tfc_aero, compiled=False).problem.feedback_rollout is None
+
+
+@pytest.mark.parametrize("number", [1, 3])
+def test_the_feedback_rollout_is_the_node_by_node_loop(cfg, tfc_aero, number):
+    """u_k = U_k + step k_k + K_k (x_k - X_k), x_{k+1} = f(x_k, u_k): both ways, to rounding."""
+    ocp = build_ocp(number, cfg, tfc_aero)
+    pb = ocp.problem
+    fast = CompiledStep.for_model(ocp.dynamics, ocp.dt)
+    rng = np.random.default_rng(number)
+    K, n = pb.N - 1, pb.n
+    U = ocp.u0 + _controls(number, rng, K) * 0.05
+    X = np.empty((K + 1, n))
+    X[0] = pb.x0
+    for k in range(K):
+        X[k + 1] = ocp.dynamics.rk4_step(X[k], U[k], ocp.dt)
+    ku = rng.normal(0.0, 1e-3, (K, 1))
+    Ku = rng.normal(0.0, 1e-7, (K, 1, n))
+    Xn, Un = np.empty_like(X), np.empty_like(U)
+    assert fast.rollout(X, U, ku, Ku, 0.5, Xn, Un) == K
+    Xr, Ur = np.empty_like(X), np.empty_like(U)
+    Xr[0] = X[0]
+    for k in range(K):
+        Ur[k] = U[k] + 0.5 * ku[k] + Ku[k] @ (Xr[k] - X[k])
+        Xr[k + 1] = ocp.dynamics.rk4_step(Xr[k], Ur[k], ocp.dt)
+    np.testing.assert_allclose(Un, Ur, rtol=1e-12, atol=1e-15)
+    np.testing.assert_allclose(Xn, Xr, rtol=1e-12, atol=1e-9)
+    ku[7, 0] = np.nan  # a non-finite control stops the kernel at its node; the solver's loop rejects it
+    assert fast.rollout(X, U, ku, Ku, 0.5, Xn, Un) == 7
+
+
+@pytest.mark.parametrize("number", [1, 2, 3])
+def test_dpip_takes_the_same_iterates_compiled_and_on_the_array_path(cfg, tfc_aero, number):
+    """The same options, the same iterates: every iteration's cost and step, and the solution, to 1e-8."""
+    fixed = solve_ocp(2, cfg, tfc_aero).result.X if number == 2 else None
+    zones = None
+    if fixed is not None:
+        from hvtfc.thesis.zones import zone_masks
+        zones = zone_masks(cfg, fixed[:, 0])
+    runs = []
+    for compiled in (True, False):
+        ocp = build_ocp(number, cfg, tfc_aero, zones=zones, compiled=compiled, max_iter=60)
+        opts = dataclasses.replace(ocp.options, hessian="full")  # both second-partial paths
+        runs.append(solve(ocp.problem, ocp.u0, opts))
+    fast, ref = runs
+    assert fast.converged and ref.converged, (fast.message, ref.message)
+    assert fast.iterations == ref.iterations
+    np.testing.assert_allclose(fast.history.cost, ref.history.cost, rtol=1e-8)
+    np.testing.assert_allclose(fast.history.step, ref.history.step, rtol=0.0, atol=0.0)
+    np.testing.assert_allclose(fast.U, ref.U, rtol=0.0, atol=1e-8 * np.abs(ref.U).max())
+    np.testing.assert_allclose(fast.X, ref.X, rtol=1e-8)
+
+
+def test_the_compiled_stationarity_is_the_costate_recursion():
+    """max_k |q_u + f_u' lam_{k+1}| with lam_k = q_x + f_x' lam_{k+1}: the kernel against the numpy loop."""
+    from hvtfc.kernels.riccati import stationarity_k
+
+    rng = np.random.default_rng(3)
+    K, n, m = 40, 5, 2
+    fx, fu = rng.normal(size=(K, n, n)) * 0.3, rng.normal(size=(K, n, m))
+    qx, qu, vx = rng.normal(size=(K, n)), rng.normal(size=(K, m)), rng.normal(size=n)
+    lam, worst = vx, 0.0
+    for k in range(K - 1, -1, -1):
+        worst = max(worst, float(np.max(np.abs(qu[k] + fu[k].T @ lam))))
+        lam = qx[k] + fx[k].T @ lam
+    assert stationarity_k(fx, fu, qx, qu, vx) == pytest.approx(worst, rel=1e-12)
