@@ -502,9 +502,11 @@ def _solve_settling_zones(number, cfg, aero, ocp: OCP, progress, max_outer: int,
 
     OCP 2's first solve, from the zones of the initial flight, goes only to
     ``ocp2.zone_search_tol``: its zones are re-evaluated on that solution,
-    and every later solve (the same problem finished, or the problem with
-    the new zones) goes to ``kkt_tol``, warm started from the previous one
-    (controls, duals, slacks and barrier). Returns (the last problem with its
+    and every later solve goes to ``kkt_tol``: the same problem finished from
+    where it stopped (controls, duals, slacks and barrier), or the problem
+    with the new zones from the previous controls alone (measured: warm duals
+    and a small barrier there end in a failed line search, the new zone
+    nodes starting infeasible). Returns (the last problem with its
     result, the number of solves, whether the zones settled, the histories).
     """
     search = number == 2 and cfg.ocp2.zone_search_tol > ocp.options.kkt_tol
@@ -535,7 +537,9 @@ def _solve_settling_zones(number, cfg, aero, ocp: OCP, progress, max_outer: int,
         if outer >= max_outer:
             settled = same
             break
-        warm = WarmStart.from_result(res)
+        # the same problem goes on from where it stopped; a problem with new zones starts
+        # from the controls alone (its new zone nodes start infeasible, and need the barrier's room)
+        warm = WarmStart.from_result(res) if same else WarmStart(U=res.U)
         search = False  # (a warm start below the loose solve's barrier floor would raise the barrier)
         if not same:
             ocp = build_ocp(number, cfg, aero, zones=new_zones, **build)
