@@ -16,7 +16,8 @@ Rows, each with a stable ``id`` (ratio = baseline time / ours):
   batch (``one_batch_s``: what chunking costs in this process) and whether the
   three chunked batches are identical to the bit.
 
-One timing each (the batches take tens of seconds; the machine is shared).
+Best of two timings each, interleaved (the batches take tens of seconds and
+the machine is shared: its load drifts between runs); one with ``--quick``.
 """
 
 from __future__ import annotations
@@ -39,15 +40,18 @@ def _warm(payload, chunk):
     return fly_dispersed(payload, chunk).states.shape
 
 
-def startup_row(cfg) -> dict:
+def startup_row(cfg, repeats: int) -> dict:
     from hvtfc import _executor
     from hvtfc.thesis.scenarios import panel_aero, start_state
 
     x0 = np.array([start_state(cfg, "zero-moment")] * 2)
-    t0 = time.perf_counter()
-    _executor.map_chunks(_warm, (cfg, panel_aero(cfg)), [x0, x0], _executor.Executor(True, 2))
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        _executor.map_chunks(_warm, (cfg, panel_aero(cfg)), [x0, x0], _executor.Executor(True, 2))
+        times.append(time.perf_counter() - t0)
     return row("embedded LocalCluster, 2 worker processes: start, one first task each, close",
-               time.perf_counter() - t0, id="executor-localcluster-startup")
+               min(times), id="executor-localcluster-startup", repeats=repeats)
 
 
 def _timed(cfg, n, executor):
@@ -58,17 +62,22 @@ def _timed(cfg, n, executor):
     return time.perf_counter() - t0, batch
 
 
-def dispersion_rows(cfg, n: int) -> list[dict]:
+def dispersion_rows(cfg, n: int, repeats: int) -> list[dict]:
     from hvtfc._executor import IN_PROCESS, Executor
     from hvtfc.thesis.scenarios import dispersion
 
     dispersion(cfg, 10)  # warm this process (the workers warm up inside their timings)
-    t_here, here = _timed(cfg, n, IN_PROCESS)
-    t_one, one = _timed(cfg, n, Executor(True, 1))
-    t_two, two = _timed(cfg, n, Executor(True, 2))
     whole = dataclasses.replace(cfg, simulation=dataclasses.replace(cfg.simulation, dispersion=dataclasses.replace(
         cfg.simulation.dispersion, chunk_samples=n)))
-    t_whole, _ = _timed(whole, n, IN_PROCESS)  # the batch as one numpy batch (no chunks)
+    runs = {"here": (cfg, IN_PROCESS), "one": (cfg, Executor(True, 1)), "two": (cfg, Executor(True, 2)),
+            "whole": (whole, IN_PROCESS)}  # whole: the samples as one numpy batch (no chunks)
+    best, batches = {}, {}
+    for _ in range(repeats):  # interleaved, best of: the machine's load drifts between the runs
+        for k, (c, ex) in runs.items():
+            t, batches[k] = _timed(c, n, ex)
+            best[k] = min(t, best.get(k, t))
+    t_here, t_one, t_two, t_whole = best["here"], best["one"], best["two"], best["whole"]
+    here, one, two = batches["here"], batches["one"], batches["two"]
     same = all(np.array_equal(here.states, b.states, equal_nan=True) and np.array_equal(here.last, b.last)
                for b in (one, two))
     chunks = -(-n // cfg.simulation.dispersion.chunk_samples)
@@ -76,16 +85,17 @@ def dispersion_rows(cfg, n: int) -> list[dict]:
     base = "the same chunks in this process (numpy batch)"
     return [
         row(f"{name}, 1 worker process", t_one, base, t_here, id="simulate-dispersion-dask-1-worker",
-            samples=n, chunks=chunks, workers=1),
+            samples=n, chunks=chunks, workers=1, repeats=repeats),
         row(f"{name}, 2 worker processes", t_two, base, t_here, id="simulate-dispersion-dask",
             samples=n, chunks=chunks, workers=2, one_worker_s=t_one, scaling_1_to_2=t_one / t_two,
-            one_batch_s=t_whole, identical=bool(same)),
+            one_batch_s=t_whole, identical=bool(same), repeats=repeats),
     ]
 
 
 def run(cfg=None, quick: bool = False, artifacts=None) -> list[dict]:
     cfg = cfg or default_cfg()
-    return [startup_row(cfg), *dispersion_rows(cfg, QUICK_BATCH if quick else BATCH)]
+    repeats = 1 if quick else 2
+    return [startup_row(cfg, repeats), *dispersion_rows(cfg, QUICK_BATCH if quick else BATCH, repeats)]
 
 
 if __name__ == "__main__":
