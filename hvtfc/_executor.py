@@ -9,8 +9,8 @@ that writes anything). Where the chunks run is an :class:`Executor`:
   worker process per core (or ``workers``), started and closed here;
 - an existing cluster at ``scheduler`` (``tcp://HOST:PORT``), left running.
 
-On Dask the payload is sent to every worker once (scattered) and each chunk
-is one task; a chunk that raises, or whose worker dies, is run again
+On Dask the payload is one task (computed once, fetched by each worker that
+needs it, recomputed if every copy is lost) and each chunk is one task; a chunk that raises, or whose worker dies, is run again
 (``retries`` more times), and a chunk that fails on every attempt is one
 :class:`ChunkError` naming it. The results depend only on the chunks, never
 on where they ran or in which order they finished, so they are the same to
@@ -145,6 +145,10 @@ def _one_line(exc: BaseException) -> str:
     return f"{type(exc).__name__}: {msg}"
 
 
+def _identity(x):
+    return x
+
+
 def _in_process(func, payload, chunks, progress, describe) -> list:
     out = []
     for i, chunk in enumerate(chunks):
@@ -160,8 +164,10 @@ def _in_process(func, payload, chunks, progress, describe) -> list:
 def _on_dask(client, func, payload, chunks, retries, progress, describe, label, on_failure) -> list:
     from distributed import as_completed
 
-    handle = client.scatter(payload, broadcast=True, hash=False)
     token = f"{time.time_ns():x}"
+    # the payload as a task (not scattered data): if every worker holding it dies, the
+    # scheduler runs it again from its spec instead of forgetting the chunks that need it
+    handle = client.submit(_identity, payload, key=f"hvtfc-{label}-payload-{token}", pure=False)
     futures = [client.submit(func, handle, chunk, key=f"hvtfc-{label}-{token}-{i}", retries=retries,
                              pure=False) for i, chunk in enumerate(chunks)]
     index = {f.key: i for i, f in enumerate(futures)}

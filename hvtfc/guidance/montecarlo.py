@@ -8,8 +8,8 @@ that writes anything). The cluster is
   worker process per core (or ``workers``), started and closed here; or
 - an existing one at ``scheduler`` (``tcp://HOST:PORT``), which is left running.
 
-The payload is sent to the workers once (scattered), the cases reference
-it. A case's exception is its result (``{"case": i, "error": "..."}``), never the
+The payload is one task the cases depend on (computed once, fetched by the
+workers, recomputed if every copy of it is lost with its workers). A case's exception is its result (``{"case": i, "error": "..."}``), never the
 run's; a worker that dies loses only its running cases, which the scheduler
 runs again elsewhere (``retries`` more times for a task that raised in a
 dying worker). Results come back in case order, so a run's output does not
