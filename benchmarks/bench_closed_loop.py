@@ -13,7 +13,7 @@
   of the open loop over the closed loop's on the 200 cases; target at least 10x.
 
 The surrogates are those of ``configs/smoke.toml`` (built in seconds; the
-zero-moment TFC has the default config's basis), every other setting is the
+trimmed TFC has the default config's basis), every other setting is the
 default config's.
 """
 

@@ -196,15 +196,15 @@ def run(cfg=None, quick: bool = False, artifacts=None) -> list[dict]:
     rows = _panel_rows(v, mach, a, e, p, t, quick)
     rng = np.random.default_rng(3)
     mt = rng.uniform(*cfg.domains.mach, n)
-    at = rng.uniform(*cfg.domains.trim_alpha, n)
+    at = rng.uniform(*cfg.domains.trimmed_alpha, n)
     trim_t = median_time(lambda: trim(v, mt, at), repeats=3)
     from hvtfc.surrogates import meshes
 
     m = cfg.mesh
-    sizes = {"full": m.full_state, "trim": m.zero_moment, "four": m.four_input}
+    sizes = {"full": m.full_state, "trimmed": m.trimmed, "four": m.four_input}
     t_mesh = median_time(lambda: meshes.build_all(cfg, meshes.cgl_axes, sizes), repeats=1 if quick else 3)
     return [
-        row(f"build-mesh: all three CGL meshes ({m.full_state}^3, {m.zero_moment}^2, {m.four_input}^4)",
+        row(f"build-mesh: all three CGL meshes ({m.full_state}^3, {m.trimmed}^2, {m.four_input}^4)",
             t_mesh, None, None, 20.0, id="build-mesh"),
         *rows,
         row(f"trim of {n} (M, alpha) pairs", trim_t, None, None, 0.5, id="trim-batch"),

@@ -195,7 +195,7 @@ class Bounds:
     """The bounds of the node states 1 … N−1 and of the nonlinear node functions.
 
     Attributes:
-        x_lo, x_hi: ``(N − 1, 5)`` state bounds (α in the trim domain, the zones' altitude limits,
+        x_lo, x_hi: ``(N − 1, 5)`` state bounds (α in the trimmed domain, the zones' altitude limits,
             the atmosphere's altitude range; ±inf elsewhere).
         mach: (low, high) at every node.
         t_max_hi: T_limit [R] for OCP 3, else None.
@@ -211,7 +211,7 @@ def node_bounds(number: int, cfg, dyn, nodes: int, zones: np.ndarray | None) -> 
     """OCP ``number``'s constraints at nodes 1 … N−1 as bounds (zones: DPIP's node masks ``(2, N)``)."""
     lo = np.full((nodes - 1, dyn.n), -np.inf)
     hi = np.full((nodes - 1, dyn.n), np.inf)
-    lo[:, IALPHA], hi[:, IALPHA] = cfg.domains.trim_alpha
+    lo[:, IALPHA], hi[:, IALPHA] = cfg.domains.trimmed_alpha
     lo[:, IZ], hi[:, IZ] = dyn.limits.altitude
     if number == 2:
         from hvtfc.thesis.zones import zones_from_config

@@ -73,20 +73,20 @@ class Domains:
     mach: tuple[float, float] = bounded(1.0, 50.0, length=2)
     alpha: tuple[float, float] = bounded(-1.5, 1.5, length=2)
     elevon: tuple[float, float] = bounded(-1.5, 1.5, length=2)
-    trim_alpha: tuple[float, float] = bounded(-1.5, 1.5, length=2)
+    trimmed_alpha: tuple[float, float] = bounded(-1.5, 1.5, length=2)
 
 
 @dataclass(frozen=True)
 class MeshCfg:
     full_state: int = bounded(2, 200)
-    zero_moment: int = bounded(2, 400)
+    trimmed: int = bounded(2, 400)
     four_input: int = bounded(2, 60)
 
 
 @dataclass(frozen=True)
 class TFCCfg:
     basis: tuple[int, int, int] = bounded(1, 60)  # (M, alpha, elevon)
-    basis_zero_moment: tuple[int, int] = bounded(1, 60)  # (M, alpha)
+    basis_trimmed: tuple[int, int] = bounded(1, 60)  # (M, alpha)
     basis_temperature: tuple[int, int] = bounded(1, 60)  # (M, alpha)
     basis_four_input: tuple[int, int, int, int] = bounded(1, 30)  # (z, v, alpha, elevon)
     basis_sweep: tuple[int, ...] = bounded(1, 60)
@@ -348,10 +348,17 @@ def _convert(src: str, key: str, value, typ, md):
     raise TypeError(f"unsupported config type {typ!r}")  # pragma: no cover
 
 
+#: keys retired by the one-spelling rename (docs/model.md, "Names"): old key -> its new name
+RENAMED_KEYS = {"domains.trim_alpha": "domains.trimmed_alpha", "mesh.zero_moment": "mesh.trimmed",
+                "tfc.basis_zero_moment": "tfc.basis_trimmed"}
+
+
 def _build(cls, data: dict, src: str, prefix: str = ""):
     hints = typing.get_type_hints(cls)
     fields = {f.name: f for f in dataclasses.fields(cls) if f.name != "source"}
     for k in data:
+        if f"{prefix}{k}" in RENAMED_KEYS:
+            raise ConfigError(f"{src}: key '{prefix}{k}' is now '{RENAMED_KEYS[prefix + k]}'; rename it")
         if k not in fields:
             raise ConfigError(
                 f"{src}: unknown key '{prefix}{k}'; allowed keys: {', '.join(fields)}"
@@ -369,7 +376,7 @@ def _build(cls, data: dict, src: str, prefix: str = ""):
 
 def _check_consistency(cfg: Config) -> None:
     src = cfg.source
-    for name in ("altitude", "velocity", "mach", "alpha", "elevon", "trim_alpha"):
+    for name in ("altitude", "velocity", "mach", "alpha", "elevon", "trimmed_alpha"):
         lo, hi = getattr(cfg.domains, name)
         if not lo < hi:
             raise ConfigError(f"{src}: key 'domains.{name}' = [{lo}, {hi}] must have low < high")

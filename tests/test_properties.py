@@ -467,7 +467,7 @@ def test_mach_surrogates_inside_are_finite(smoke_models, atmosphere, method, poi
     v = _speed(atmosphere, z, m)
     r = model.full(z, v, a, e, derivatives=method == "tfc")
     assert _finite(*r.values.values(), *r.jac.values())
-    at = np.clip(a, -0.10, 0.21)  # the zero-moment surrogates' α domain
+    at = np.clip(a, -0.10, 0.21)  # the trimmed surrogates' α domain
     t = model.trimmed(z, v, at, derivatives=method == "tfc")
     assert _finite(*t.values.values(), *t.jac.values())
 
@@ -495,4 +495,4 @@ def test_mach_surrogates_bad_inputs(smoke_models, method):
     with pytest.raises(DomainError, match="altitude_ft"):
         model.full(-10.0, 5000.0, 0.0, 0.0)
     with pytest.raises(DomainError, match="'alpha'"):
-        model.trimmed(0.0, 5000.0, -0.2)  # below the zero-moment domain
+        model.trimmed(0.0, 5000.0, -0.2)  # below the trimmed domain

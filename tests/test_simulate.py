@@ -287,9 +287,9 @@ def test_cli_tool_mode(run_cli, tmp_path):
     from hvtfc.io import read_columns
 
     cols = read_columns(out)
-    assert {"t", "x", "z", "theta", "alpha", "v", "q", "elevon_trim", "t_max", "mach"} <= set(cols)
+    assert {"t", "x", "z", "theta", "alpha", "v", "q", "trimmed_elevon", "t_max", "mach"} <= set(cols)
     assert cols["t"][-1] == 4.0 and cols["q"][0] == pytest.approx(0.01)
-    assert cols["elevon_trim"][0] == pytest.approx(0.13105, abs=5e-6)  # docs/model.md §12
+    assert cols["trimmed_elevon"][0] == pytest.approx(0.13105, abs=5e-6)  # docs/model.md §12
     csv = tmp_path / "de.csv"
     csv.write_text("t,elevon\n0,-0.2\n10,-0.2\n")
     code, _, err = run_cli(

@@ -138,14 +138,14 @@ def test_tfc_point_kernels_equal_the_array_path(setup):
     rng = np.random.default_rng(21)
     z, v = rng.uniform(40000, 80000, 30), rng.uniform(4000, 6500, 30)
     a, e = rng.uniform(-0.1, 0.2, 30), rng.uniform(-0.1, 0.2, 30)
-    full, trim = tfc.full(z, v, a, e), tfc.trimmed(z, v, a)
+    full, trimmed = tfc.full(z, v, a, e), tfc.trimmed(z, v, a)
     for i in range(30):
         pf = tfc.point_full(z[i], v[i], a[i], e[i])
         pt = tfc.point_trimmed(z[i], v[i], a[i])
         np.testing.assert_allclose(pf, [full[k][i] for k in ("lift", "drag", "moment", "t_max")]
                                    + [full.mach[i]], rtol=1e-13)
-        np.testing.assert_allclose(pt, [trim[k][i] for k in ("lift", "drag", "elevon", "t_max")]
-                                   + [trim.mach[i]], rtol=1e-13, atol=1e-15)
+        np.testing.assert_allclose(pt, [trimmed[k][i] for k in ("lift", "drag", "elevon", "t_max")]
+                                   + [trimmed.mach[i]], rtol=1e-13, atol=1e-15)
     # outside the Mach fit: the same error as the array path
     from hvtfc.errors import DomainError
 

@@ -40,9 +40,9 @@ from hvtfc.physics.atmosphere import Atmosphere
 from hvtfc.physics.vehicle import Vehicle
 
 FULL_OUTPUTS = ("lift", "drag", "moment", "t_max")
-TRIM_OUTPUTS = ("lift", "drag", "elevon", "t_max")
+TRIMMED_OUTPUTS = ("lift", "drag", "elevon", "t_max")
 FULL_INPUTS = ("altitude", "velocity", "alpha", "elevon")
-TRIM_INPUTS = ("altitude", "velocity", "alpha")
+TRIMMED_INPUTS = ("altitude", "velocity", "alpha")
 
 
 @dataclass(frozen=True)
@@ -195,7 +195,7 @@ class AeroModel:
         A one-line :class:`~hvtfc.errors.InputError` names the method and what it must
         return when the result is not an :class:`AeroResult` or lacks an output.
         """
-        outputs = FULL_OUTPUTS if kind == "full" else TRIM_OUTPUTS
+        outputs = FULL_OUTPUTS if kind == "full" else TRIMMED_OUTPUTS
         where = f"{type(self).__name__}._{kind}"
         if not isinstance(result, AeroResult):
             raise InputError(f"{where} must return an AeroResult(values, mach, jac), got {type(result).__name__}")
@@ -215,7 +215,7 @@ class AeroModel:
         for k in outputs:
             if np.shape(jac[k]) != (d, *shape):
                 raise InputError(f"{where}: jac[{k!r}] must have shape {(d, *shape)} (one row per input "
-                                 f"{', '.join(FULL_INPUTS[:d] if kind == 'full' else TRIM_INPUTS)}), "
+                                 f"{', '.join(FULL_INPUTS[:d] if kind == 'full' else TRIMMED_INPUTS)}), "
                                  f"got {np.shape(jac[k])}")
         if absent:
             result = AeroResult(result.values, result.mach, jac)
@@ -239,7 +239,7 @@ class AeroModel:
         ``z`` [ft], ``v`` [ft/s] and ``alpha`` [rad] are floats.
         """
         a = self.trimmed(np.array([z]), np.array([v]), np.array([alpha]))
-        return tuple(float(np.reshape(a[k], -1)[0]) for k in TRIM_OUTPUTS) + (float(np.reshape(a.mach, -1)[0]),)
+        return tuple(float(np.reshape(a[k], -1)[0]) for k in TRIMMED_OUTPUTS) + (float(np.reshape(a.mach, -1)[0]),)
 
     # -- shared numerical differentiation -------------------------------------
     def _fd_bounds(self) -> list[tuple[float, float]]:

@@ -9,7 +9,7 @@ array path for anything unusual.
 
 from __future__ import annotations
 
-from hvtfc.aero.base import FULL_OUTPUTS, TRIM_OUTPUTS, AeroModel, AeroResult
+from hvtfc.aero.base import FULL_OUTPUTS, TRIMMED_OUTPUTS, AeroModel, AeroResult
 from hvtfc.kernels._jit import FLOAT_ERRORS
 from hvtfc.kernels.atmosphere import atmosphere_params
 from hvtfc.kernels.panel import direct_full_k, direct_trimmed_k, geometry
@@ -49,7 +49,7 @@ class DirectAero(AeroModel):
         r = panel_method(self.vehicle, mach, alpha, elevon, p, t, self.gamma)
         return {"lift": r.lift, "drag": r.drag, "moment": r.moment, "t_max": r.t_max}, mach
 
-    def _trim_values(self, z, v, alpha):
+    def _trimmed_values(self, z, v, alpha):
         mach, p, t = self._freestream(z, v)
         r = trim(self.vehicle, mach, alpha, p, t, self.gamma, strict=True)
         return {"lift": r.lift, "drag": r.drag, "elevon": r.elevon, "t_max": r.t_max}, mach
@@ -64,11 +64,11 @@ class DirectAero(AeroModel):
         return AeroResult(values, mach, jac)
 
     def _trimmed(self, z, v, alpha, derivatives):
-        values, mach = self._trim_values(z, v, alpha)
+        values, mach = self._trimmed_values(z, v, alpha)
         jac = {}
         if derivatives:
             jac = self._fd_jacobian(
-                lambda *x: self._trim_values(*x)[0], [z, v, alpha], TRIM_OUTPUTS
+                lambda *x: self._trimmed_values(*x)[0], [z, v, alpha], TRIMMED_OUTPUTS
             )
         return AeroResult(values, mach, jac)
 

@@ -69,7 +69,7 @@ def _build_direct(vehicle, atmosphere, constants, source, outside):
 
 def _build_tfc(vehicle, atmosphere, constants, source, outside):
     return MachTFCAero(vehicle, atmosphere, _tfc(source, "full", outside), _tfc(source, "temperature", outside),
-                       _tfc(source, "trim", outside), constants.t_sl)
+                       _tfc(source, "trimmed", outside), constants.t_sl)
 
 
 def _build_tfc4(vehicle, atmosphere, constants, source, outside):
@@ -78,7 +78,7 @@ def _build_tfc4(vehicle, atmosphere, constants, source, outside):
 
 
 def _build_lookup_mach(vehicle, atmosphere, constants, source, outside):
-    return MachLookupAero(vehicle, atmosphere, _table(source, "mach", outside), _table(source, "trim", outside),
+    return MachLookupAero(vehicle, atmosphere, _table(source, "mach", outside), _table(source, "trimmed", outside),
                           constants.t_sl)
 
 

@@ -15,7 +15,7 @@
   (z, v, α, δe) (full state only).
 
 The surrogates' outputs are read by name (``lift``, ``drag``, ``moment``,
-``elevon_trim``, ``t_ratio_upper``, ``t_ratio_lower``, ``t_ratio``,
+``trimmed_elevon``, ``t_ratio_upper``, ``t_ratio_lower``, ``t_ratio``,
 ``t_max``), never by position. Every model is built from surrogate objects
 (arrays); :mod:`hvtfc.aero.registry` says which each method needs.
 """
@@ -24,7 +24,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from hvtfc.aero.base import FULL_OUTPUTS, TRIM_OUTPUTS, AeroModel, AeroResult, Validity, _interval
+from hvtfc.aero.base import FULL_OUTPUTS, TRIMMED_OUTPUTS, AeroModel, AeroResult, Validity, _interval
 from hvtfc.errors import InputError
 from hvtfc.kernels._jit import FLOAT_ERRORS
 from hvtfc.kernels.atmosphere import atmosphere_params
@@ -34,7 +34,7 @@ from hvtfc.surrogates.tfc import TFCSurrogate
 
 FULL_TFC_OUTPUTS = ("lift", "drag", "moment")
 TEMPERATURE_OUTPUTS = ("t_ratio_upper", "t_ratio_lower", "t_ratio")
-TRIMMED_TFC_OUTPUTS = ("lift", "drag", "elevon_trim", "t_ratio_upper", "t_ratio_lower", "t_ratio")
+TRIMMED_TFC_OUTPUTS = ("lift", "drag", "trimmed_elevon", "t_ratio_upper", "t_ratio_lower", "t_ratio")
 
 
 def _indices(surrogate, names: tuple[str, ...], what: str) -> tuple[int, ...]:
@@ -76,7 +76,7 @@ class MachTFCAero(AeroModel):
         self.smooth_temperature = smooth_temperature
         self._full_idx = _indices(full, FULL_TFC_OUTPUTS, "full-state")
         self._temp_idx = _indices(temperature, TEMPERATURE_OUTPUTS, "temperature")
-        self._trim_idx = _indices(trimmed, TRIMMED_TFC_OUTPUTS, "zero-moment")
+        self._trimmed_idx = _indices(trimmed, TRIMMED_TFC_OUTPUTS, "zero-moment")
 
     def validity(self, trimmed: bool = False) -> Validity:
         base = super().validity()
@@ -127,8 +127,8 @@ class MachTFCAero(AeroModel):
         fs, delta, phi, mach = _freestream(self.atmosphere, z, v, derivatives)
         r = self.trimmed_tfc.evaluate(mach, alpha, derivatives=1 if derivatives else 0)
         rv, rg = (r, None) if not derivatives else (r[0], r[1])
-        il, idr, ie = self._trim_idx[:3]
-        tr, trg = self._tmax(rv, rg, *self._trim_idx[3:])
+        il, idr, ie = self._trimmed_idx[:3]
+        tr, trg = self._tmax(rv, rg, *self._trimmed_idx[3:])
         values = {"lift": delta * rv[il], "drag": delta * rv[idr], "elevon": rv[ie],
                   "t_max": phi * self.t_sl * tr}
         jac = {}
@@ -152,7 +152,7 @@ class MachTFCAero(AeroModel):
         if pack is None:
             fits = (self.full_tfc, self.temperature_tfc, self.trimmed_tfc)
             strict = [int(f.outside != "extrapolate") for f in fits]
-            ints = np.array([*self._full_idx, *self._temp_idx, *self._trim_idx,
+            ints = np.array([*self._full_idx, *self._temp_idx, *self._trimmed_idx,
                              int(self.smooth_temperature), *strict], dtype=np.int64)
             pack = make_pack(atmosphere_params(self.atmosphere),
                              [(f._point_axes, np.ascontiguousarray(f._xi_t, dtype=np.float64)) for f in fits],
@@ -241,7 +241,7 @@ class MachLookupAero(AeroModel):
         super().__init__(vehicle, atmosphere)
         self.full_table, self.trimmed_table, self.t_sl = full, trimmed, t_sl
         self._full_idx = _indices(full, ("lift", "drag", "moment", "t_ratio"), "Mach lookup")
-        self._trim_idx = _indices(trimmed, ("lift", "drag", "elevon_trim", "t_ratio"), "zero-moment lookup")
+        self._trimmed_idx = _indices(trimmed, ("lift", "drag", "trimmed_elevon", "t_ratio"), "trimmed lookup")
 
     def validity(self, trimmed: bool = False) -> Validity:
         base = super().validity()
@@ -256,10 +256,10 @@ class MachLookupAero(AeroModel):
         return {"lift": delta * f[il], "drag": delta * f[idr], "moment": delta * f[im],
                 "t_max": phi * self.t_sl * f[it]}, mach
 
-    def _trim_values(self, z, v, alpha):
+    def _trimmed_values(self, z, v, alpha):
         _, delta, phi, mach = _freestream(self.atmosphere, z, v, False)
         f = self.trimmed_table.evaluate(mach, alpha)
-        il, idr, ie, it = self._trim_idx
+        il, idr, ie, it = self._trimmed_idx
         return {"lift": delta * f[il], "drag": delta * f[idr], "elevon": f[ie],
                 "t_max": phi * self.t_sl * f[it]}, mach
 
@@ -273,11 +273,11 @@ class MachLookupAero(AeroModel):
         return AeroResult(values, mach, jac)
 
     def _trimmed(self, z, v, alpha, derivatives):
-        values, mach = self._trim_values(z, v, alpha)
+        values, mach = self._trimmed_values(z, v, alpha)
         jac = {}
         if derivatives:
             bounds = self._fd_bounds()[:2] + [tuple(self.trimmed_table.domains[1])]
-            jac = self._fd_jacobian(lambda *x: self._trim_values(*x)[0], [z, v, alpha], TRIM_OUTPUTS, bounds)
+            jac = self._fd_jacobian(lambda *x: self._trimmed_values(*x)[0], [z, v, alpha], TRIMMED_OUTPUTS, bounds)
         return AeroResult(values, mach, jac)
 
 
@@ -299,7 +299,7 @@ class FourInputLookupAero(AeroModel):
 
     def validity(self, trimmed: bool = False) -> Validity:
         if trimmed:
-            raise InputError("the four-input lookup has no zero-moment table; use lookup-mach for trimmed flight")
+            raise InputError("the four-input lookup has no trimmed table; use lookup-mach for trimmed flight")
         d = self.table.domains
         atm = self.atmosphere
         return Validity(altitude=(max(atm.z_min_ft, float(d[0][0])), min(atm.z_max_ft, float(d[0][1]))),
@@ -319,7 +319,7 @@ class FourInputLookupAero(AeroModel):
         return AeroResult(values, mach, jac)
 
     def _trimmed(self, z, v, alpha, derivatives):
-        raise InputError("the four-input lookup has no zero-moment table; use lookup-mach for trimmed flight")
+        raise InputError("the four-input lookup has no trimmed table; use lookup-mach for trimmed flight")
 
 
 __all__ = [

@@ -36,7 +36,7 @@ AERO_UNITS = {
     "altitude_ft": "ft", "mach": "1", "alpha": "rad", "elevon": "rad",
     "p_upper": "psf", "p_lower": "psf", "p_nacelle": "psf", "p_aft": "psf",
     "p_elevon_upper": "psf", "p_elevon_lower": "psf", "t_max": "R",
-    "lift": "lbf/ft", "drag": "lbf/ft", "moment": "ft*lbf/ft", "elevon_trim": "rad",
+    "lift": "lbf/ft", "drag": "lbf/ft", "moment": "ft*lbf/ft", "trimmed_elevon": "rad",
     "extrapolated": "1",
 }
 
@@ -44,12 +44,12 @@ AERO_UNITS = {
 FIGURE_EXTENSIONS = (".png", ".svg", ".pdf")
 
 
-def _conditions(mach, altitude, velocity, alpha, elevon, trim, input_file, atmosphere) -> Conditions:
+def _conditions(mach, altitude, velocity, alpha, elevon, trimmed, input_file, atmosphere) -> Conditions:
     """The conditions to evaluate, one entry per row (a grid of the options, or the file's rows)."""
     if input_file is not None:
         if any(v is not None for v in (mach, altitude, velocity, alpha, elevon)):
             raise InputError("give conditions either with --input or on the command line, not both")
-        return from_file(input_file, trim, atmosphere)
+        return from_file(input_file, trimmed, atmosphere)
     m = parse_list(mach, "mach")
     z = parse_list(altitude, "altitude") or [0.0]
     v = parse_list(velocity, "velocity")
@@ -59,15 +59,15 @@ def _conditions(mach, altitude, velocity, alpha, elevon, trim, input_file, atmos
         raise InputError("--alpha is required (radians, comma-separated for several)")
     if (m is None) == (v is None):
         raise InputError("give exactly one of --mach or --velocity")
-    if trim and e is not None:
-        raise InputError("--trim computes the elevon; do not give --elevon with it")
-    if not trim and e is None:
-        raise InputError("give --elevon (radians) or --trim")
+    if trimmed and e is not None:
+        raise InputError("--trimmed computes the elevon; do not give --elevon with it")
+    if not trimmed and e is None:
+        raise InputError("give --elevon (radians) or --trimmed")
     speed = m if m is not None else v
     grids = np.meshgrid(np.array(z), np.array(speed), np.array(a), np.array(e if e else [0.0]), indexing="ij")
     zz, ss, aa, ee = (g.ravel() for g in grids)
     return Conditions(zz, ss if m is not None else None, ss if v is not None else None, aa,
-                      None if trim else ee)
+                      None if trimmed else ee)
 
 
 def _pressures(model, z, mach, alpha, elevon) -> dict[str, np.ndarray]:
@@ -82,10 +82,10 @@ def _pressures(model, z, mach, alpha, elevon) -> dict[str, np.ndarray]:
     return {p: getattr(r, p) for p in PRESSURES}
 
 
-def evaluate_rows(cfg, model, cond: Conditions, trim: bool) -> list[dict]:
+def evaluate_rows(cfg, model, cond: Conditions, trimmed: bool) -> list[dict]:
     """Rows of ``model`` (any :class:`hvtfc.aero.AeroModel`) at the conditions.
 
-    Every method goes through the model's ``full``/``trimmed``; with ``trim``
+    Every method goes through the model's ``full``/``trimmed``; with ``trimmed``
     the moment is the full model's residual at δe_trim. Rows of the direct
     model outside the validated domain (config ``[domains]``) are evaluated,
     flagged ``extrapolated = 1`` and warned about; surrogates raise outside their
@@ -95,19 +95,19 @@ def evaluate_rows(cfg, model, cond: Conditions, trim: bool) -> list[dict]:
         cfg: the loaded config.
         model: the aero model.
         cond: the conditions.
-        trim: trimmed (zero-moment) evaluation.
+        trimmed: the trimmed evaluation (elevon solved for zero pitching moment).
     """
     atm = model.atmosphere
     z, alpha = cond.altitude_ft, cond.alpha
     mach = checked_mach(cond, atm)
     v = cond.velocity_fps if cond.velocity_fps is not None else mach * atm.speed_of_sound(z)
     extra = {}
-    if trim:
+    if trimmed:
         r = model.trimmed(z, v, alpha)
         elevon = r["elevon"]
         full = model.full(z, v, alpha, elevon)
         forces = {"t_max": r["t_max"], "lift": r["lift"], "drag": r["drag"], "moment": full["moment"]}
-        extra["elevon_trim"] = elevon
+        extra["trimmed_elevon"] = elevon
     else:
         elevon = cond.elevon
         full = model.full(z, v, alpha, elevon)
@@ -116,7 +116,7 @@ def evaluate_rows(cfg, model, cond: Conditions, trim: bool) -> list[dict]:
            **_pressures(model, z, mach, alpha, elevon), **forces, **extra}
     # a model that evaluated rows outside the validated domain extrapolated there (the direct
     # model; the surrogates raise outside their boxes): warn and flag them
-    mask, phrases = outside_domain(cfg, trim, z, mach, alpha, None if trim else elevon)
+    mask, phrases = outside_domain(cfg, trimmed, z, mach, alpha, None if trimmed else elevon)
     if phrases:
         out["extrapolated"] = mask.astype(int)
         warn(f"warning: {int(mask.sum())} of {len(z)} row(s) outside the validated domain, "
@@ -145,9 +145,10 @@ def aero(
                               "(validated domain [-0.21, 0.21] rad)."),
     elevon: str = typer.Option(None, help=f"Elevon deflection(s) [rad], trailing-edge down positive, "
                                f"|δe| ≤ {ANGLE_MAX:g} (validated domain: the ±0.21 rad limits)."),
-    trim: bool = typer.Option(False, "--trim", help="Trim the elevon (zero moment) instead of --elevon."),
+    trimmed: bool = typer.Option(False, "--trimmed", help="Solve the elevon for zero pitching moment "
+                                 "instead of taking --elevon."),
     input: Path = typer.Option(None, "--input", "-i", help="CSV or HDF5 with columns altitude_ft (or altitude, z), "
-                               "mach or velocity_fps (or velocity, v), alpha, elevon (or elevon_trim); "
+                               "mach or velocity_fps (or velocity, v), alpha, elevon (or trimmed_elevon); "
                                "hvtfc's own aero and simulate outputs are accepted."),
     output: Path = typer.Option(None, "--output", "-o", help="Write results to .csv, .h5 or .json."),
     json_out: bool = typer.Option(False, "--json", help="Print results as JSON on stdout."),
@@ -164,7 +165,7 @@ def aero(
     \b
     Examples:
       hvtfc aero --mach 5 --alpha 0.05 --elevon 0.1
-      hvtfc aero --altitude 80000 --velocity 6000 --alpha 0,0.05,0.1 --trim --json
+      hvtfc aero --altitude 80000 --velocity 6000 --alpha 0,0.05,0.1 --trimmed --json
       hvtfc aero --input conditions.csv --output forces.csv
     """
     from hvtfc.pipeline.aero_loading import load_aero
@@ -177,10 +178,10 @@ def aero(
     if output is not None:
         check_table_path(output)
     model = load_aero(method, cfg, state().artifacts, vehicle_from_config(cfg, vehicle))
-    cond = _conditions(mach, altitude, velocity, alpha, elevon, trim, input, model.atmosphere)
+    cond = _conditions(mach, altitude, velocity, alpha, elevon, trimmed, input, model.atmosphere)
     _check_rows_fit(len(cond.alpha), table_out=output is None and not json_out)
     try:
-        rows = evaluate_rows(cfg, model, cond, trim)
+        rows = evaluate_rows(cfg, model, cond, trimmed)
     except DomainError as exc:  # e.g. a detached shock at an angle given in degrees
         angles = [cond.alpha] + ([] if cond.elevon is None else [cond.elevon])
         if max(float(np.abs(a).max()) for a in angles) > 1 and "radians" not in str(exc):
@@ -194,7 +195,7 @@ def aero(
     elif output is None:
         cols = ["altitude_ft", "mach", "alpha", "elevon", "t_max", "lift", "drag", "moment"]
         cols += ["extrapolated"] if rows and "extrapolated" in rows[0] else []
-        title = f"{method} aerodynamics ({vehicle} vehicle{', trimmed' if trim else ''})"
+        title = f"{method} aerodynamics ({vehicle} vehicle{', trimmed' if trimmed else ''})"
         show_table(title, [unit_header(c, AERO_UNITS) for c in cols], [[r.get(c) for c in cols] for r in rows], keys=1)
 
 

@@ -10,14 +10,14 @@ altitude [ft]   altitude_ft, altitude, z    ``aero`` (altitude_ft), ``simulate``
 Mach [-]        mach                        ``aero``, ``simulate``
 speed [ft/s]    velocity_fps, velocity, v   ``simulate`` (v)
 α [rad]         alpha                       ``aero``, ``simulate``
-δe [rad]        elevon, elevon_trim         ``aero``, ``simulate`` (full-state: elevon;
-                                            zero-moment: elevon_trim)
+δe [rad]        elevon, trimmed_elevon      ``aero``, ``simulate`` (full-state: elevon;
+                                            zero-moment: trimmed_elevon)
 ==============  ==========================  ==============================================
 
 Exactly one speed is needed (Mach or velocity); altitude defaults to sea level
 only when the file has no altitude column at all. Two columns that give the
 same input (``mach`` beside ``v`` as ``simulate`` writes them, ``elevon``
-beside ``elevon_trim`` as ``aero --trim`` writes them) must agree (relative
+beside ``trimmed_elevon`` as ``aero --trimmed`` writes them) must agree (relative
 1e-6), else the file is rejected naming both. Result columns that hvtfc
 writes (pressures, forces, ``t_max``, ``t``, ``x``, ``theta``, ``q``,
 ``extrapolated``) are accepted and ignored; any other column is an error
@@ -53,7 +53,7 @@ INPUT_COLUMNS = {
     "mach": ("mach",),
     "velocity_fps": ("velocity_fps", "velocity", "v"),
     "alpha": ("alpha",),
-    "elevon": ("elevon", "elevon_trim"),
+    "elevon": ("elevon", "trimmed_elevon"),
 }
 PRESSURES = ("p_upper", "p_lower", "p_nacelle", "p_aft", "p_elevon_upper", "p_elevon_lower")
 #: result columns hvtfc writes (aero, simulate): accepted in an --input file and ignored.
@@ -98,12 +98,12 @@ def _agree(path, name_a, a, name_b, b, what=""):
         )
 
 
-def from_file(path: Path, trim: bool, atmosphere) -> Conditions:
+def from_file(path: Path, trimmed: bool, atmosphere) -> Conditions:
     """Conditions from an ``--input`` table (see the module docstring for the columns).
 
     Args:
         path: the CSV or HDF5 table.
-        trim: zero-moment (trimmed) conditions, without an elevon column.
+        trimmed: trimmed conditions (elevon solved for zero moment), without an elevon column.
         atmosphere: the :class:`~hvtfc.physics.atmosphere.Atmosphere` (Mach from velocity).
     """
     cols = read_columns(path)
@@ -114,7 +114,7 @@ def from_file(path: Path, trim: bool, atmosphere) -> Conditions:
             f"input file {path} has unknown column(s) {', '.join(map(repr, unknown))}; {accepted_names()}"
         )
     got = {k: _merge(path, cols, k) for k in INPUT_COLUMNS}
-    missing = [k for k in (("alpha",) if trim else ("alpha", "elevon")) if got[k][0] is None]
+    missing = [k for k in (("alpha",) if trimmed else ("alpha", "elevon")) if got[k][0] is None]
     if got["mach"][0] is None and got["velocity_fps"][0] is None:
         missing.append("mach or velocity_fps")
     if missing:
@@ -130,9 +130,9 @@ def from_file(path: Path, trim: bool, atmosphere) -> Conditions:
         derived = as_finite_array(vel, vname) / atmosphere.speed_of_sound(z)
         _agree(path, mname, as_finite_array(mach, mname), vname, derived, " (as Mach)")
         vel = None
-    if trim and got["elevon"][0] is not None:
-        info(f"note: --trim computes the elevon; the file's '{got['elevon'][1]}' column is not used")
-    return Conditions(z, mach, vel, got["alpha"][0], None if trim else got["elevon"][0])
+    if trimmed and got["elevon"][0] is not None:
+        info(f"note: --trimmed computes the elevon; the file's '{got['elevon'][1]}' column is not used")
+    return Conditions(z, mach, vel, got["alpha"][0], None if trimmed else got["elevon"][0])
 
 
 def _angle_error(name: str, values: np.ndarray) -> None:
@@ -181,7 +181,7 @@ def checked_mach(cond: Conditions, atmosphere) -> np.ndarray:
     return mach
 
 
-def outside_domain(cfg, trim: bool, z, mach, alpha, elevon) -> tuple[np.ndarray, list[str]]:
+def outside_domain(cfg, trimmed: bool, z, mach, alpha, elevon) -> tuple[np.ndarray, list[str]]:
     """Rows outside the validated domain (config ``[domains]``): (mask, one phrase per input).
 
     For the direct model these rows are extrapolations: evaluated, flagged
@@ -190,7 +190,7 @@ def outside_domain(cfg, trim: bool, z, mach, alpha, elevon) -> tuple[np.ndarray,
 
     Args:
         cfg: the loaded config.
-        trim: zero-moment conditions (no elevon).
+        trimmed: trimmed conditions (no elevon).
         z: altitudes [ft].
         mach: Mach numbers [-].
         alpha: angles of attack [rad].
@@ -198,7 +198,7 @@ def outside_domain(cfg, trim: bool, z, mach, alpha, elevon) -> tuple[np.ndarray,
     """
     d = cfg.domains
     checks = [("altitude_ft", z, d.altitude, "ft"), ("mach", mach, d.mach, ""),
-              ("alpha", alpha, d.trim_alpha if trim else d.alpha, "rad")]
+              ("alpha", alpha, d.trimmed_alpha if trimmed else d.alpha, "rad")]
     if elevon is not None:
         checks.append(("elevon", elevon, d.elevon, "rad"))
     mask = np.zeros(np.shape(mach), dtype=bool)

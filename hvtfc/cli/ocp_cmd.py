@@ -55,7 +55,7 @@ The problems (configs' [ocp1], [ocp2], [ocp3] sections):
      track α_ref (cost ½∫(α − α_ref)² dt) with α kept in [-0.21, 0.21] rad
   2  zero-moment model, control pitch rate Q [rad/s], 120 s on 121 nodes:
      fly over the first no-fly zone (z ≥ 70,000 ft) and under the second
-     (z ≤ 50,000 ft) at least control effort (½∫Q² dt), inside the trim domain
+     (z ≤ 50,000 ft) at least control effort (½∫Q² dt), inside the trimmed domain
   3  as 2, with the forward temperature T_max ≤ T_limit [R] instead of the zones
 
 Writes <artifacts>/ocp.h5 and the figures 4.1–4.5; needs fit-xi for the TFC model.

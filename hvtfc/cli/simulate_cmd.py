@@ -256,11 +256,11 @@ def _tool(model, method, control, tf, start, output, vehicle, integrator, hold, 
         row.update({name: float(run.states[i, j]) for j, name in enumerate(run.state_names)})
         row.update({name: float(run.controls[i, j]) for j, name in enumerate(run.control_names)})
         if model == "zero-moment":
-            row["elevon_trim"] = float(run.elevon[i])
+            row["trimmed_elevon"] = float(run.elevon[i])
         row["t_max"] = float(run.t_max[i])
         row["mach"] = float(run.mach[i])
         rows.append(row)
-    units = {"t": "s", "elevon_trim": "rad", "t_max": "R", "mach": "1",
+    units = {"t": "s", "trimmed_elevon": "rad", "t_max": "R", "mach": "1",
              **dict(zip(run.state_names, run.state_units)),
              **dict(zip(run.control_names, run.control_units))}
     if output is not None:

@@ -19,7 +19,7 @@ COMPARE_UNITS = {
 
 @app.command("build-mesh")
 def build_mesh():
-    """Panel-method values on the Chebyshev–Gauss–Lobatto meshes (full state, zero moment, four input)."""
+    """Panel-method values on the Chebyshev–Gauss–Lobatto meshes (full state, trimmed, four input)."""
     run_stage_cli("build-mesh")
 
 
@@ -33,7 +33,7 @@ def fit_xi(
         raise InputError(f"--basis {basis} must lie in [1, 30]")
     r = run_stage_cli("fit-xi", {"basis": basis} if basis is not None else {})
     rows = []
-    for name in ("full", "temperature", "trim", "four"):
+    for name in ("full", "temperature", "trimmed", "four"):
         m = r.artifact.meta[name]
         for out, rmax in m["residual_max"].items():
             unit = AERO_UNITS.get(out, "-")
@@ -45,7 +45,7 @@ def fit_xi(
 
 @app.command("build-lookup")
 def build_lookup():
-    """Evenly spaced lookup tables: four-input, Mach, and zero-moment."""
+    """Evenly spaced lookup tables: four-input, Mach, and trimmed."""
     run_stage_cli("build-lookup")
 
 

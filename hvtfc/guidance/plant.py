@@ -9,7 +9,7 @@ step, finer than the plans' node spacing), in one of two models:
   over each node interval;
 - ``full-state`` (eq. 2.1): the control is the elevon. A plan of the
   zero-moment model is flown with the α feedback of eq. 2.26,
-  δe = δe_plan + K (α − α_plan(t)) (δe_plan the plan's trim elevon held over
+  δe = δe_plan + K (α − α_plan(t)) (δe_plan the plan's trimmed elevon held over
   the interval, α_plan linear between the plan's nodes), which is what the
   unstable vehicle needs; a plan whose control is the elevon (OCP 1) is
   flown with δe = u_plan + K (α − α_plan(t)) (K = 0 flies it as it is).
@@ -79,8 +79,8 @@ class DispersedDirect(DirectAero):
         values, mach = super()._full_values(z, v, alpha, elevon)
         return self._scaled(values), mach
 
-    def _trim_values(self, z, v, alpha):
-        values, mach = super()._trim_values(z, v, alpha)  # M·f = 0 where M = 0: trim is unchanged
+    def _trimmed_values(self, z, v, alpha):
+        values, mach = super()._trimmed_values(z, v, alpha)  # M·f = 0 where M = 0: trim is unchanged
         return self._scaled(values), mach
 
     def point_full(self, z, v, alpha, elevon):

@@ -11,7 +11,7 @@ The model enters as a *pack*, one flat float array built by :func:`make_pack`
 (one array crosses from Python to compiled code far faster than a tuple of
 them) and read back by :func:`unpack` as views::
 
-    (atm, axes_full, xi_full, axes_temp, xi_temp, axes_trim, xi_trim, ints, floats)
+    (atm, axes_full, xi_full, axes_temp, xi_temp, axes_trimmed, xi_trimmed, ints, floats)
 
 ``atm`` of :func:`~hvtfc.kernels.atmosphere.atmosphere_params`; ``ints`` =
 (lift, drag, moment positions in the full fit, upper, lower, smooth
@@ -57,7 +57,7 @@ def _fit(pack, at):
 
 @njit
 def unpack(pack):
-    """(atm, axes_full, xi_full, axes_temp, xi_temp, axes_trim, xi_trim, ints, floats) as views."""
+    """(atm, axes_full, xi_full, axes_temp, xi_temp, axes_trimmed, xi_trimmed, ints, floats) as views."""
     ints, fl, atm = pack[:_N_INTS], pack[_N_INTS:_N_INTS + 1], pack[_N_INTS + 1:_N_INTS + 7]
     ax_f, xi_f, at = _fit(pack, _N_INTS + 7)
     ax_t, xi_t, at = _fit(pack, at)

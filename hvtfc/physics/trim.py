@@ -63,7 +63,7 @@ def trim(
         vehicle: geometry and mass.
         mach: freestream Mach number (> 1).
         alpha: angle of attack [rad].
-        p_inf: freestream pressure [psf] (the trim deflection does not depend on it).
+        p_inf: freestream pressure [psf] (the trimmed elevon does not depend on it).
         t_inf: freestream temperature [R].
         strict: raise DomainError at the first untrimmable condition.
         xtol: bracket width [rad] at which the iteration stops.

@@ -28,7 +28,7 @@ def build_mesh(cfg, inputs, options, progress, artifacts=None):
     """
     m = cfg.mesh
     built = meshes.build_all(
-        cfg, meshes.cgl_axes, {"full": m.full_state, "trim": m.zero_moment, "four": m.four_input}, progress
+        cfg, meshes.cgl_axes, {"full": m.full_state, "trimmed": m.trimmed, "four": m.four_input}, progress
     )
     data, units = meshes.flatten(built)
     meta = {k: [len(a) for a in v["axes"].values()] for k, v in built.items()}
@@ -45,7 +45,7 @@ def _basis(cfg_basis, override):
 PER_OUTPUT = ("xi", "values", "fit_residual_max", "fit_residual_rms")
 
 #: where each fit's forces and moments hold (the full-state and trimmed fits are at sea level)
-VALUES_AT = {"full": "sea-level pressure", "trim": "sea-level pressure", "sweep": "sea-level pressure",
+VALUES_AT = {"full": "sea-level pressure", "trimmed": "sea-level pressure", "sweep": "sea-level pressure",
              "temperature": "ratios T/T_inf", "four": "the altitude's own pressure"}
 
 
@@ -64,7 +64,7 @@ def _store(data, units, prefix, surrogate):
 
 FULL_OUT = ("lift", "drag", "moment")
 TEMP_OUT = ("t_ratio_upper", "t_ratio_lower", "t_ratio")
-TRIM_OUT = ("lift", "drag", "elevon_trim", "t_ratio_upper", "t_ratio_lower", "t_ratio")
+TRIMMED_OUT = ("lift", "drag", "trimmed_elevon", "t_ratio_upper", "t_ratio_lower", "t_ratio")
 
 
 def _fit(axes, vals, outputs, basis, input_names, what) -> TFCSurrogate:
@@ -94,14 +94,14 @@ def fit_xi(cfg, inputs, options, progress, artifacts=None):
     axes, vals = meshes.unflatten(mesh, "full")
     full = _fit(axes, vals, FULL_OUT, _basis(t.basis, override), meshes.FULL_AXES, "full-state")
     _store(data, units, "full", full)
-    temp = _fit(axes[:2], vals, TEMP_OUT, _basis(t.basis_temperature, override), meshes.TRIM_AXES,
+    temp = _fit(axes[:2], vals, TEMP_OUT, _basis(t.basis_temperature, override), meshes.FULL_AXES[:2],
                 "temperature")
     _store(data, units, "temperature", temp)
-    progress("zero-moment TFC", 0.2)
-    taxes, tvals = meshes.unflatten(mesh, "trim")
-    trim = _fit(taxes, tvals, TRIM_OUT, _basis(t.basis_zero_moment, override), meshes.TRIM_AXES,
-                "zero-moment")
-    _store(data, units, "trim", trim)
+    progress("trimmed TFC", 0.2)
+    taxes, tvals = meshes.unflatten(mesh, "trimmed")
+    trimmed = _fit(taxes, tvals, TRIMMED_OUT, _basis(t.basis_trimmed, override), meshes.TRIMMED_AXES,
+                   "trimmed")
+    _store(data, units, "trimmed", trimmed)
     progress("four-input TFC", 0.4)
     axes4, vals4 = meshes.unflatten(mesh, "four")
     t0 = time.perf_counter()
@@ -114,7 +114,7 @@ def fit_xi(cfg, inputs, options, progress, artifacts=None):
         s = _fit(axes, vals, FULL_OUT, n, meshes.FULL_AXES, "tfc.basis_sweep")
         _store(data, units, f"sweep/{n}", s)
         progress(None, 0.6 + 0.4 * (i + 1) / len(t.basis_sweep))
-    for name, s in (("full", full), ("temperature", temp), ("trim", trim), ("four", four)):
+    for name, s in (("full", full), ("temperature", temp), ("trimmed", trimmed), ("four", four)):
         meta[name] = {"basis": list(s.basis), "manifolds": s.n_manifolds, "bytes": s.nbytes,
                       "residual_max": dict(zip(s.output_names, map(float, s.fit_residual_max))),
                       "residual_rms": dict(zip(s.output_names, map(float, s.fit_residual_rms)))}
@@ -149,13 +149,13 @@ def build_lookup(cfg, inputs, options, progress, artifacts=None):
                           np.broadcast_to(v["t_ratio"][:, :, None], v["lift"].shape)])
     tables = {"mach": LookupTable(domains=np.array([(a[0], a[-1]) for a in ax]), values=mach_vals,
                                   input_names=meshes.FULL_AXES, output_names=("lift", "drag", "moment", "t_ratio"))}
-    progress("zero-moment lookup", 0.1)
-    ax = meshes.even_axes(cfg, "trim", n)
-    v = meshes.zero_moment_values(cfg, vehicle, ax)
-    tables["trim"] = LookupTable(domains=np.array([(a[0], a[-1]) for a in ax]),
-                                 values=np.stack([v["lift"], v["drag"], v["elevon_trim"], v["t_ratio"]]),
-                                 input_names=meshes.TRIM_AXES,
-                                 output_names=("lift", "drag", "elevon_trim", "t_ratio"))
+    progress("trimmed lookup", 0.1)
+    ax = meshes.even_axes(cfg, "trimmed", n)
+    v = meshes.trimmed_values(cfg, vehicle, ax)
+    tables["trimmed"] = LookupTable(domains=np.array([(a[0], a[-1]) for a in ax]),
+                                    values=np.stack([v["lift"], v["drag"], v["trimmed_elevon"], v["t_ratio"]]),
+                                    input_names=meshes.TRIMMED_AXES,
+                                    output_names=("lift", "drag", "trimmed_elevon", "t_ratio"))
     ax = meshes.even_axes(cfg, "four", n)
     v = meshes.four_input_values(cfg, vehicle, ax, lambda d, f: progress("four-input lookup", 0.2 + 0.8 * f))
     tables["four"] = LookupTable(domains=np.array([(a[0], a[-1]) for a in ax]),
@@ -164,7 +164,7 @@ def build_lookup(cfg, inputs, options, progress, artifacts=None):
     for name, tab in tables.items():
         _store(data, units, name, tab)
     return StageOutput(data, units, {"nodes": n, "values_at": {"mach": VALUES_AT["full"],
-                                                               "trim": VALUES_AT["trim"],
+                                                               "trimmed": VALUES_AT["trimmed"],
                                                                "four": VALUES_AT["four"]}})
 
 

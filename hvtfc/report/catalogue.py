@@ -72,9 +72,9 @@ CATALOGUE = {
                              ("Elevon deflection to trim over Mach × α at sea level; hatched where trim would "
                              "need more than the elevon limit.")),
     "fig_3_6_trimmed_forces.png": ("fig-3-6", "Figure 3.6",
-                                   "Trimmed lift and drag at sea level from the zero-moment TFC."),
+                                   "Trimmed lift and drag at sea level from the trimmed TFC."),
     "fig_3_7_temperature_elevon.png": ("fig-3-7", "Figure 3.7",
-                                       "T_max/T∞ and δe_trim of the trimmed vehicle from the zero-moment TFC."),
+                                       "T_max/T∞ and δe_trim of the trimmed vehicle from the trimmed TFC."),
     # §3.3 (simulate, method error)
     "fig_3_8_method_paths.png": ("fig-3-8", "Figure 3.8",
                                  ("Flight paths of the method-error runs: full state with δe(t) of eq. 3.8 and "
@@ -94,7 +94,7 @@ CATALOGUE = {
                          ("OCP 2, flight between two no-fly zones (zero-moment model): flight path with the "
                          "zones and the re-flown TFC controls; α(t) and θ(t).")),
     "fig_4_3_ocp2_controls.png": ("fig-4-3", "Figure 4.3",
-                                  ("OCP 2: pseudo-control Q(t) (top) and the trim elevon recovered along the "
+                                  ("OCP 2: pseudo-control Q(t) (top) and the trimmed elevon recovered along the "
                                    "solution (bottom), one panel each.")),
     "fig_4_4_ocp3.png": ("fig-4-4", "Figure 4.4",
                          ("OCP 3, temperature-limited flight (zero-moment model): flight path and the re-flown "

@@ -81,8 +81,8 @@ def trim_map_figure(cfg, vehicle, path, points: int = 121) -> Path:
     fig.colorbar(cs, ax=ax, label="δe_trim [rad]")
     ax.contourf(mm, aa, (~t.trimmable).astype(float), levels=[0.5, 1.5], colors="none", hatches=["///"])
     ax.contour(mm, aa, t.trimmable.astype(float), levels=[0.5], colors="red", linewidths=1.5)
-    lo = cfg.domains.trim_alpha[0]
-    ax.axhline(lo, color="magenta", ls="--", lw=1.2, label=f"zero-moment domain α ≥ {lo:g} rad")
+    lo = cfg.domains.trimmed_alpha[0]
+    ax.axhline(lo, color="magenta", ls="--", lw=1.2, label=f"trimmed domain α ≥ {lo:g} rad")
     ax.plot([], [], color="red", label=f"trim limit |δe| = {vehicle.elevon_limit:.2f} rad (hatched: untrimmable)")
     ax.set_xlabel("Mach number [-]")
     ax.set_ylabel("angle of attack α [rad]")

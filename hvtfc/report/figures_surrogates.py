@@ -85,8 +85,8 @@ def trimmed_surfaces(grid: dict, path_forces, path_temp) -> list[Path]:
     """Figures 3.6 and 3.7: trimmed lift and drag, T_max/T∞ and δe_trim over (M, α).
 
     ``grid``: the compare stage's ``trimmed_map`` group, ``mach`` [1] and ``alpha``
-    [rad] axes with ``lift``, ``drag`` [lbf/ft], ``t_ratio`` [1] and ``elevon_trim``
-    [rad] of the zero-moment TFC on them.
+    [rad] axes with ``lift``, ``drag`` [lbf/ft], ``t_ratio`` [1] and ``trimmed_elevon``
+    [rad] of the trimmed TFC on them.
 
     Args:
         grid: the trimmed values over (M, α).
@@ -97,13 +97,13 @@ def trimmed_surfaces(grid: dict, path_forces, path_temp) -> list[Path]:
     out = []
     for path, keys, title in (
         (path_forces, ("lift", "drag"), "Figure 3.6: trimmed lift and drag at sea level (TFC)"),
-        (path_temp, ("t_ratio", "elevon_trim"), "Figure 3.7: T_max/T∞ and δe_trim of the trimmed vehicle (TFC)"),
+        (path_temp, ("t_ratio", "trimmed_elevon"), "Figure 3.7: T_max/T∞ and δe_trim of the trimmed vehicle (TFC)"),
     ):
         fig, axes = plt.subplots(1, 2, figsize=(12.5, 4.4), layout="constrained")
         for ax, k in zip(axes, keys):
             cs = ax.contourf(mm, aa, grid[k], levels=21, cmap="viridis")
             label = {"lift": "trimmed lift [lbf/ft]", "drag": "trimmed drag [lbf/ft]",
-                     "t_ratio": "T_max / T∞ [-]", "elevon_trim": "δe_trim [rad]"}[k]
+                     "t_ratio": "T_max / T∞ [-]", "trimmed_elevon": "δe_trim [rad]"}[k]
             fig.colorbar(cs, ax=ax, label=label)
             ax.set_xlabel("Mach number [-]")
             ax.set_ylabel("α [rad]")
@@ -177,7 +177,7 @@ def comparison_figures(cfg, comp, folder) -> list[Path]:
     ref = comp.group("panel")
     errors = {tuple(k.split("/")): v for k, v in comp.group("abs_error").items()}
     table_3_3, table_3_4 = comp.meta.get("table_3_3") or [], comp.meta.get("table_3_4") or []
-    f = dict(zip(("h1", "h2", "mae", "mae_thesis", "trim", "forces", "temp", "sweep", "h4"),
+    f = dict(zip(("h1", "h2", "mae", "mae_thesis", "trim_map", "forces", "temp", "sweep", "h4"),
                  (folder / n for n in COMPARISON_FIGURES)))
     grid = comp.group("trimmed_map")
     return [
@@ -187,7 +187,7 @@ def comparison_figures(cfg, comp, folder) -> list[Path]:
                          f["h2"]),
         mae_bars(table_3_4, f["mae"], with_thesis=False),
         mae_bars(table_3_4, f["mae_thesis"], with_thesis=True),
-        trim_map_figure(cfg, vehicle_from_config(cfg), f["trim"], 81),
+        trim_map_figure(cfg, vehicle_from_config(cfg), f["trim_map"], 81),
         *(trimmed_surfaces(grid, f["forces"], f["temp"]) if grid else []),
         sweep_figure(table_3_3, f["sweep"]),
         error_histograms(ref, errors, "tfc4", "Extra: test-set outputs with 4-input TFC error bounds", f["h4"]),

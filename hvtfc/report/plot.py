@@ -24,7 +24,7 @@ __all__ = ["PANELS", "plot_table"]
 PANELS = {
     "z": "altitude z [ft]", "alpha": "angle of attack α [rad]", "theta": "pitch angle θ [rad]",
     "v": "speed v [ft/s]", "q": "pitch rate Q [rad/s]", "elevon": "elevon δe [rad]",
-    "q_control": "pseudo-control Q [rad/s]", "elevon_trim": "recovered elevon δe_trim [rad]",
+    "q_control": "pseudo-control Q [rad/s]", "trimmed_elevon": "recovered elevon δe_trim [rad]",
     "t_max": "leading-surface T_max [R]", "mach": "Mach number [-]",
 }
 _LIMIT = {"color": "tab:red", "alpha": 0.18, "lw": 0}

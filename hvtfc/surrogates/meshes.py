@@ -7,7 +7,7 @@ so progress can be shown and memory stays bounded).
 
 - full state: (M, α, δe) at sea level → lift, drag, moment; on its (M, α)
   plane also the two forward panels' temperature ratios T_u/T∞, T_l/T∞;
-- zero moment: (M, α) on the trim domain at sea level → trimmed lift and
+- trimmed: (M, α) on the trimmed domain at sea level → trimmed lift and
   drag, δe_trim and the temperature ratios;
 - four input: (z, v, α, δe) at the real altitude → lift, drag, moment, T_max.
 """
@@ -22,11 +22,11 @@ from hvtfc.physics.trim import trim
 from hvtfc.surrogates.legendre import cgl_nodes
 
 FULL_AXES = ("mach", "alpha", "elevon")
-TRIM_AXES = ("mach", "alpha")
+TRIMMED_AXES = ("mach", "alpha")
 FOUR_AXES = ("altitude", "velocity", "alpha", "elevon")
 AXIS_UNITS = {"mach": "1", "alpha": "rad", "elevon": "rad", "altitude": "ft", "velocity": "ft/s"}
 OUTPUT_UNITS = {
-    "lift": "lbf/ft", "drag": "lbf/ft", "moment": "ft*lbf/ft", "elevon_trim": "rad",
+    "lift": "lbf/ft", "drag": "lbf/ft", "moment": "ft*lbf/ft", "trimmed_elevon": "rad",
     "t_ratio_upper": "1", "t_ratio_lower": "1", "t_ratio": "1", "t_max": "R",
 }
 
@@ -36,12 +36,12 @@ def domains(cfg, kind: str) -> list[tuple[float, float]]:
 
     Args:
         cfg: the loaded config.
-        kind: the mesh kind (``full``, ``trim``, ``four``).
+        kind: the mesh kind (``full``, ``trimmed``, ``four``).
     """
     d = cfg.domains
     return {
         "full": [d.mach, d.alpha, d.elevon],
-        "trim": [d.mach, d.trim_alpha],
+        "trimmed": [d.mach, d.trimmed_alpha],
         "four": [d.altitude, d.velocity, d.alpha, d.elevon],
     }[kind]
 
@@ -65,7 +65,7 @@ def full_state_values(cfg, vehicle, axes):
     }
 
 
-def zero_moment_values(cfg, vehicle, axes):
+def trimmed_values(cfg, vehicle, axes):
     """Trimmed sea-level lift, drag, δe_trim and temperature ratios on the (M, α) grid.
 
     Args:
@@ -77,7 +77,7 @@ def zero_moment_values(cfg, vehicle, axes):
     m, a = np.meshgrid(*axes, indexing="ij")
     t = trim(vehicle, m, a, c.p_sl, c.t_sl, c.gamma, strict=True)
     return {
-        "lift": t.lift, "drag": t.drag, "elevon_trim": t.elevon,
+        "lift": t.lift, "drag": t.drag, "trimmed_elevon": t.elevon,
         "t_ratio_upper": t.t_ratio_upper, "t_ratio_lower": t.t_ratio_lower,
         "t_ratio": np.maximum(t.t_ratio_upper, t.t_ratio_lower),
     }
@@ -133,9 +133,9 @@ def build_all(cfg, axes_fn, sizes: dict[str, int], progress=None) -> dict[str, d
     report("full-state mesh", 0.0)
     ax = axes_fn(cfg, "full", sizes["full"])
     out["full"] = {"axes": dict(zip(FULL_AXES, ax)), "values": full_state_values(cfg, vehicle, ax)}
-    report("zero-moment mesh", 0.05)
-    ax = axes_fn(cfg, "trim", sizes["trim"])
-    out["trim"] = {"axes": dict(zip(TRIM_AXES, ax)), "values": zero_moment_values(cfg, vehicle, ax)}
+    report("trimmed mesh", 0.05)
+    ax = axes_fn(cfg, "trimmed", sizes["trimmed"])
+    out["trimmed"] = {"axes": dict(zip(TRIMMED_AXES, ax)), "values": trimmed_values(cfg, vehicle, ax)}
     ax = axes_fn(cfg, "four", sizes["four"])
 
     def sub(desc, frac):
@@ -169,7 +169,7 @@ def unflatten(artifact, kind: str) -> tuple[list[np.ndarray], dict[str, np.ndarr
         artifact: the ``build-mesh`` (or lookup) artifact.
         kind: the mesh kind.
     """
-    names = {"full": FULL_AXES, "trim": TRIM_AXES, "four": FOUR_AXES}[kind]
+    names = {"full": FULL_AXES, "trimmed": TRIMMED_AXES, "four": FOUR_AXES}[kind]
     axes = [artifact[f"{kind}/axes/{n}"] for n in names]
     values = {k: v for k, v in artifact.group(kind).items() if not k.startswith("axes/")}
     return axes, values

@@ -152,7 +152,7 @@ def plant_for(payload: Payload, d) -> Plant:
     unstable = cfg.vehicle.variant == "unstable"
     gain = cfg.simulation.feedback_gain if model == "full-state" and (payload.number != 1 or unstable) else 0.0
     dt = cfg.simulation.rk4_dt if model == "full-state" else c.plant_dt
-    alpha = cfg.domains.alpha if model == "full-state" else cfg.domains.trim_alpha
+    alpha = cfg.domains.alpha if model == "full-state" else cfg.domains.trimmed_alpha
     atm = payload.direct.atmosphere
     limits = PlantLimits((atm.z_min_ft, atm.z_max_ft), tuple(cfg.domains.mach), tuple(alpha))
     return Plant(DispersedDirect(payload.direct, d), model, cfg.constants.g, dt, limits, gain, d.wind_fps)

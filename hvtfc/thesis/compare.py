@@ -120,11 +120,11 @@ def run_comparison(cfg, inputs, progress) -> tuple[dict, dict, dict]:
 
 
 def trimmed_map(cfg, tfc: MachTFCAero, points: int = 81) -> tuple[dict, dict]:
-    """The zero-moment TFC on a Mach × α grid at sea level (the data of Figures 3.6 and 3.7).
+    """The trimmed TFC on a Mach × α grid at sea level (the data of Figures 3.6 and 3.7).
 
-    ``trimmed_map/mach`` [1] and ``trimmed_map/alpha`` [rad] (the trim domain)
+    ``trimmed_map/mach`` [1] and ``trimmed_map/alpha`` [rad] (the trimmed domain)
     are the axes; ``lift``, ``drag`` [lbf/ft], ``t_ratio`` [1] and
-    ``elevon_trim`` [rad] are ``(points, points)`` arrays over them.
+    ``trimmed_elevon`` [rad] are ``(points, points)`` arrays over them.
 
     Args:
         cfg: the loaded config.
@@ -132,13 +132,13 @@ def trimmed_map(cfg, tfc: MachTFCAero, points: int = 81) -> tuple[dict, dict]:
         points: grid points per axis.
     """
     m = np.linspace(*cfg.domains.mach, points)
-    a = np.linspace(*cfg.domains.trim_alpha, points)
+    a = np.linspace(*cfg.domains.trimmed_alpha, points)
     mm, aa = np.meshgrid(m, a, indexing="ij")
     r = tfc.trimmed_tfc.evaluate(mm, aa)
     names = tfc.trimmed_tfc.output_names
     data = {"trimmed_map/mach": m, "trimmed_map/alpha": a}
     units = {"trimmed_map/mach": "1", "trimmed_map/alpha": "rad"}
-    for k, unit in (("lift", "lbf/ft"), ("drag", "lbf/ft"), ("t_ratio", "1"), ("elevon_trim", "rad")):
+    for k, unit in (("lift", "lbf/ft"), ("drag", "lbf/ft"), ("t_ratio", "1"), ("trimmed_elevon", "rad")):
         data[f"trimmed_map/{k}"] = np.asarray(r[names.index(k)], dtype=float)
         units[f"trimmed_map/{k}"] = unit
     return data, units

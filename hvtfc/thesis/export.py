@@ -4,7 +4,7 @@ The table has one row per node: ``problem`` (1, 2 or 3: the preset), ``t`` [s], 
 (``x``, ``z`` [ft], ``theta``, ``alpha`` [rad], ``v`` [ft/s] and, for the
 full-state model, ``q`` [rad/s]), the control (``elevon`` [rad] for OCP 1, ``q_control``
 [rad/s] otherwise; empty at the last node, which has none), the recovered
-``elevon_trim`` [rad] (zero-moment), ``t_max`` [R] and ``mach``.
+``trimmed_elevon`` [rad] (zero-moment), ``t_max`` [R] and ``mach``.
 
 Each constraint the problem imposes appears as a column ``<column>_min`` or
 ``<column>_max`` with the limit at that node (empty where it is inactive,
@@ -26,7 +26,7 @@ __all__ = ["UNITS", "limit_columns", "solution_table"]
 
 #: Unit of every column a solution table can have (limit columns take their quantity's unit).
 UNITS = {"problem": "1", "t": "s", **dict(zip(FULL_STATE_NAMES, FULL_STATE_UNITS)),
-         "elevon": "rad", "q_control": "rad/s", "elevon_trim": "rad", "t_max": "R", "mach": "1"}
+         "elevon": "rad", "q_control": "rad/s", "trimmed_elevon": "rad", "t_max": "R", "mach": "1"}
 
 
 def _unit(column: str) -> str:
@@ -65,8 +65,8 @@ def limit_columns(cfg, number: int, X: np.ndarray, bounds=None, targets=None) ->
         lo, hi = cfg.domains.elevon
         out["elevon_min"], out["elevon_max"] = np.full(n_nodes, float(lo)), np.full(n_nodes, float(hi))
     else:
-        put("alpha_min", cfg.domains.trim_alpha[0])
-        put("alpha_max", cfg.domains.trim_alpha[1])
+        put("alpha_min", cfg.domains.trimmed_alpha[0])
+        put("alpha_max", cfg.domains.trimmed_alpha[1])
         put("mach_min", cfg.domains.mach[0])
         put("mach_max", cfg.domains.mach[1])
     if number == 2:
@@ -99,7 +99,7 @@ def solution_table(number: int, times, X, U, elevon, t_max, mach=None,
     cols.update({name: X[:, j] for j, name in enumerate(names)})
     cols[control] = np.append(U, np.nan)
     if number != 1:
-        cols["elevon_trim"] = np.asarray(elevon, dtype=float).reshape(-1)
+        cols["trimmed_elevon"] = np.asarray(elevon, dtype=float).reshape(-1)
     cols["t_max"] = np.asarray(t_max, dtype=float).reshape(-1)
     if mach is not None:
         cols["mach"] = np.asarray(mach, dtype=float).reshape(-1)

@@ -28,7 +28,7 @@ curvature between two neighbouring points.
 
 OCP 1's elevon rate ``|δe,k − δe,k−1| / Δt ≤ rate_max`` couples two
 controls; it is imposed by carrying the previous control as a seventh
-state (``x̃ = (x, δe_prev)``, ``x̃⁺ = (f(x, δe), δe)``, started at the trim
+state (``x̃ = (x, δe_prev)``, ``x̃⁺ = (f(x, δe), δe)``, started at the trimmed
 elevon), which makes it an ordinary stage constraint. The optional rate
 penalty adds ``w_r ½ ((δe − δe_prev)/Δt)² Δt`` to every stage cost.
 """
@@ -219,7 +219,7 @@ class RateSetup:
     g_jac: object
 
 
-def rate_augmented(f, f_jac, f_point, x0, trim0: float, dt: float, rate_max: float) -> RateSetup:
+def rate_augmented(f, f_jac, f_point, x0, trimmed_elevon0: float, dt: float, rate_max: float) -> RateSetup:
     """The augmented step ``x̃⁺ = (f(x, u), u)`` and the rate bound ``±(u − x̃_n)/dt ≤ rate_max``.
 
     ``rate_max`` 0 leaves the bound out (the rows are INACTIVE, −1).
@@ -252,7 +252,7 @@ def rate_augmented(f, f_jac, f_point, x0, trim0: float, dt: float, rate_max: flo
             gu[:, 0, 0], gu[:, 1, 0] = 1.0 / (dt * SCALE_RATE), -1.0 / (dt * SCALE_RATE)
         return gx, gu
 
-    return RateSetup(np.append(x0, trim0), fa, fa_jac, fa_point, g, g_jac)
+    return RateSetup(np.append(x0, trimmed_elevon0), fa, fa_jac, fa_point, g, g_jac)
 
 
 def with_rate_penalty(cost: dict, weight: float, dt: float) -> dict:

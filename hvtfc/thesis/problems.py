@@ -5,7 +5,7 @@
 - OCP 2: zero-moment model, control Q, 120 s on 121 nodes, J = w·½∫Q² dt
   (Σ Q_k² Δt, exact for interval-constant controls), two no-fly zones (z ≥
   70,000 ft at the nodes with x in the first zone, z ≤ 50,000 ft at the nodes
-  with x in the second), α and M inside the trim domain.
+  with x in the second), α and M inside the trimmed domain.
 - OCP 3: as OCP 2 with T_max ≤ T_limit at every node after the first
   instead of the zones; T_max's partials come from the aero model (analytic
   for the TFC, numerical for the panel method).
@@ -134,9 +134,9 @@ def _mach_and_grad(dyn: Dynamics, X):
     return fs.mach, fs.dmach_dz, fs.dmach_dv
 
 
-def _trim_domain_constraint(cfg, dyn: Dynamics):
-    """α and M inside the zero-moment domain: 4 rows, scaled."""
-    a_lo, a_hi = cfg.domains.trim_alpha
+def _trimmed_domain_constraint(cfg, dyn: Dynamics):
+    """α and M inside the trimmed domain: 4 rows, scaled."""
+    a_lo, a_hi = cfg.domains.trimmed_alpha
     m_lo, m_hi = cfg.domains.mach
     n = dyn.n
 
@@ -266,7 +266,7 @@ class _Setup:
 
 
 def _ocp1(cfg, aero, setup: _Setup, zones):
-    """OCP 1: elevon box, α bounds on the next state, tracking cost, trim start.
+    """OCP 1: elevon box, α bounds on the next state, tracking cost, trimmed start.
 
     The flyable variant also bounds α between the nodes and, with a rate
     bound or penalty, carries the previous elevon as a seventh state.
@@ -274,13 +274,13 @@ def _ocp1(cfg, aero, setup: _Setup, zones):
     s, x0 = cfg.ocp1, setup.x0
     lim = cfg.domains.elevon
     ca, ca_jac = _alpha_constraint(cfg)
-    trim0 = float(aero.trimmed(x0[IZ], x0[IV], x0[IALPHA])["elevon"])
-    u0 = np.full((s.nodes - 1, 1), trim0)
+    trimmed_elevon0 = float(aero.trimmed(x0[IZ], x0[IV], x0[IALPHA])["elevon"])
+    u0 = np.full((s.nodes - 1, 1), trimmed_elevon0)
     cost = tracking_cost(s.weight, setup.dt, s.alpha_ref, s.nodes)
     rate = []
     fly = setup.fly
     if fly is not None and (fly.elevon_rate_max > 0.0 or fly.rate_weight > 0.0):
-        aug = rate_augmented(setup.f, setup.f_jac, setup.f_point, x0, trim0, setup.dt, fly.elevon_rate_max)
+        aug = rate_augmented(setup.f, setup.f_jac, setup.f_point, x0, trimmed_elevon0, setup.dt, fly.elevon_rate_max)
         setup = dataclasses.replace(setup, x0=aug.x0, f=aug.f, f_jac=aug.f_jac, f_point=aug.f_point)
         cost = with_rate_penalty(cost, fly.rate_weight, setup.dt)
         rate = [(aug.g, aug.g_jac)]
@@ -293,7 +293,7 @@ def _ocp1(cfg, aero, setup: _Setup, zones):
 
 
 def _ocp2(cfg, aero, setup: _Setup, zones):
-    """OCP 2: the no-fly zones and the trim domain on the next state, control cost, Q ≡ 0 start."""
+    """OCP 2: the no-fly zones and the trimmed domain on the next state, control cost, Q ≡ 0 start."""
     s, f, f_jac = cfg.ocp2, setup.f, setup.f_jac
     cost = control_cost(s.weight, setup.dt)
     u0 = np.zeros((s.nodes - 1, 1))
@@ -304,7 +304,7 @@ def _ocp2(cfg, aero, setup: _Setup, zones):
         zones = zone_masks(cfg, X[:, IX]) if setup.fly is None else flyable_masks(cfg, setup.sampler, X, u0)
     node_zones, between = (zones, None) if setup.fly is None else zones
     zc, zc_jac = _zone_constraint(cfg, setup.dyn.n, node_zones)
-    dc, dc_jac = _trim_domain_constraint(cfg, setup.dyn)
+    dc, dc_jac = _trimmed_domain_constraint(cfg, setup.dyn)
     pairs = [next_state_constraint(zc, f, zc_jac, f_jac), next_state_constraint(dc, f, dc_jac, f_jac)]
     if setup.sampler is not None and setup.sampler.size:
         bz, bz_jac = _zone_constraint(cfg, setup.dyn.n, between)
@@ -314,10 +314,10 @@ def _ocp2(cfg, aero, setup: _Setup, zones):
 
 
 def _ocp3(cfg, aero, setup: _Setup, zones):
-    """OCP 3: T_max ≤ T_limit and the trim domain on the next state, control cost, Q ≡ 0 start."""
+    """OCP 3: T_max ≤ T_limit and the trimmed domain on the next state, control cost, Q ≡ 0 start."""
     s, f, f_jac = cfg.ocp3, setup.f, setup.f_jac
     tc, tc_jac = _temperature_constraint(cfg, setup.dyn)
-    dc, dc_jac = _trim_domain_constraint(cfg, setup.dyn)
+    dc, dc_jac = _trimmed_domain_constraint(cfg, setup.dyn)
     g, g_jac = stack_constraints(next_state_constraint(tc, f, tc_jac, f_jac),
                                  next_state_constraint(dc, f, dc_jac, f_jac),
                                  *_at_points(tc, tc_jac, setup), *_at_points(dc, dc_jac, setup))
@@ -429,7 +429,7 @@ def constraint_violations(cfg, number: int, dyn: Dynamics, X: np.ndarray, U: np.
         elo, ehi = cfg.domains.elevon
         out["elevon_rad"] = float(max(0.0, np.max(U - ehi), np.max(elo - U)))
         return out
-    lo, hi = cfg.domains.trim_alpha
+    lo, hi = cfg.domains.trimmed_alpha
     a = X[1:, IALPHA]
     out["alpha_rad"] = float(max(0.0, np.max(a - hi), np.max(lo - a)))
     mach, _, _ = _mach_and_grad(dyn, X[1:])

@@ -39,7 +39,7 @@ def continuous_checks(cfg, number: int, dyn, fine_states, U, dt: float, rate_bou
     """
     F = np.asarray(fine_states, dtype=float)
     out = {"zone_incursion_ft": None, "temperature_excess_R": None}
-    lo, hi = cfg.domains.alpha if number == 1 else cfg.domains.trim_alpha
+    lo, hi = cfg.domains.alpha if number == 1 else cfg.domains.trimmed_alpha
     a = F[:, IALPHA]
     out["alpha_excess_rad"] = _worst(np.maximum(a - hi, lo - a))
     if number == 2:
@@ -50,7 +50,7 @@ def continuous_checks(cfg, number: int, dyn, fine_states, U, dt: float, rate_bou
         out["temperature_excess_R"] = _worst(t - cfg.ocp3.t_limit)
     if number == 1:  # the held elevon commands, node to node
         out["elevon_rate_max_rad_s"] = elevon_rate_max(U, dt)
-    else:  # the trim elevon along the sampled flight
+    else:  # the trimmed elevon along the sampled flight
         U = np.asarray(U, dtype=float)
         held = U[np.minimum(np.arange(F.shape[0]) // SAMPLES, U.shape[0] - 1)]
         elevon = np.asarray(dyn.outputs(F, held)["elevon"], dtype=float)

@@ -31,12 +31,12 @@ def test_reference_json(run_cli):
 
 def test_grid_and_trim(run_cli):
     code, out, _ = run_cli(
-        "aero", "--altitude", "60000", "--velocity", "5000", "--alpha", "0,0.05", "--trim", "--json"
+        "aero", "--altitude", "60000", "--velocity", "5000", "--alpha", "0,0.05", "--trimmed", "--json"
     )
     assert code == 0
     rows = json.loads(out)["rows"]
-    assert len(rows) == 2 and "elevon_trim" in rows[0]
-    assert rows[0]["elevon_trim"] == pytest.approx(0.13105, abs=5e-6)  # docs/model.md §12
+    assert len(rows) == 2 and "trimmed_elevon" in rows[0]
+    assert rows[0]["trimmed_elevon"] == pytest.approx(0.13105, abs=5e-6)  # docs/model.md §12
     assert abs(rows[0]["moment"]) < 1e-6 * rows[0]["lift"]
 
 

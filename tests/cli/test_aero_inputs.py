@@ -46,7 +46,7 @@ def test_unknown_column_is_an_error_listing_the_accepted(run_cli, tmp_path, head
     code, out, err = run_cli("aero", "--input", f, "--json")
     bad = header.split(",")[0] if header.startswith("height") else "Mach"
     assert_one_line_error(code, err, f"unknown column(s) '{bad}'", "accepted: altitude_ft or altitude or z",
-                          "velocity_fps or velocity or v", "elevon or elevon_trim")
+                          "velocity_fps or velocity or v", "elevon or trimmed_elevon")
     assert out == ""
 
 
@@ -62,7 +62,7 @@ def test_missing_column_lists_the_accepted(run_cli, tmp_path):
         ("mach,velocity_fps,alpha,elevon\n5,5000,0.1,0.1\n", ("'mach'", "'velocity_fps'")),
         ("altitude_ft,mach,v,alpha,elevon\n0,5,5000,0.1,0.1\n", ("'mach'", "'v'")),
         ("altitude_ft,z,mach,alpha,elevon\n0,100,5,0.1,0.1\n", ("'altitude_ft'", "'z'")),
-        ("mach,alpha,elevon,elevon_trim\n5,0.1,0.1,0.12\n", ("'elevon'", "'elevon_trim'")),
+        ("mach,alpha,elevon,trimmed_elevon\n5,0.1,0.1,0.12\n", ("'elevon'", "'trimmed_elevon'")),
     ],
 )
 def test_conflicting_columns_are_an_error(run_cli, tmp_path, text, names):
@@ -72,18 +72,18 @@ def test_conflicting_columns_are_an_error(run_cli, tmp_path, text, names):
 
 
 def test_simulate_output_is_read_back(run_cli, tmp_path):
-    """The zero-moment simulate CSV (t, x, z, theta, alpha, v, q, elevon_trim, t_max, mach) fed back."""
+    """The zero-moment simulate CSV (t, x, z, theta, alpha, v, q, trimmed_elevon, t_max, mach) fed back."""
     traj = tmp_path / "zm.csv"
     code, _, err = run_cli("--config", SMOKE, "simulate", "--model", "zero-moment", "--control", "0",
                            "--tf", "2", "--output", traj)
     assert code == 0, err
     cols = traj.read_text().splitlines()[0].split(",")
-    assert {"z", "v", "mach", "elevon_trim"} <= set(cols)
+    assert {"z", "v", "mach", "trimmed_elevon"} <= set(cols)
     rows, _ = _aero_json(run_cli, "--input", traj, pre=("--config", SMOKE))
     data = np.genfromtxt(traj, delimiter=",", names=True)
     assert [r["altitude_ft"] for r in rows] == pytest.approx(data["z"], rel=1e-12)
     assert [r["mach"] for r in rows] == pytest.approx(data["mach"], rel=1e-12)
-    assert [r["elevon"] for r in rows] == pytest.approx(data["elevon_trim"], rel=1e-12)
+    assert [r["elevon"] for r in rows] == pytest.approx(data["trimmed_elevon"], rel=1e-12)
     # the trajectory is trimmed: the moment at its δe_trim is (numerically) zero
     assert max(abs(r["moment"]) for r in rows) < 1e-6 * min(r["lift"] for r in rows)
 
@@ -91,10 +91,10 @@ def test_simulate_output_is_read_back(run_cli, tmp_path):
 @pytest.mark.parametrize("ext", ["csv", "h5"])
 def test_aero_output_is_read_back(run_cli, tmp_path, ext):
     out = tmp_path / f"o.{ext}"
-    code, _, err = run_cli("aero", "--altitude", "0,20000", "--mach", "4,6", "--alpha", "0.05", "--trim",
+    code, _, err = run_cli("aero", "--altitude", "0,20000", "--mach", "4,6", "--alpha", "0.05", "--trimmed",
                            "--output", out)
     assert code == 0, err
-    first, _ = _aero_json(run_cli, "--altitude", "0,20000", "--mach", "4,6", "--alpha", "0.05", "--trim")
+    first, _ = _aero_json(run_cli, "--altitude", "0,20000", "--mach", "4,6", "--alpha", "0.05", "--trimmed")
     again, _ = _aero_json(run_cli, "--input", out)
     for a, b in zip(first, again):
         for k in ("altitude_ft", "mach", "alpha", "elevon", "lift", "drag"):
@@ -209,12 +209,12 @@ def test_trim_map_refuses_other_extensions(run_cli, tmp_path, name):
 
 @pytest.mark.parametrize("method", ["tfc", "lookup-mach"])
 def test_trimmed_surrogates_through_the_aero_model(run_cli, default_artifacts, method):
-    """--trim with a surrogate: δe_trim from model.trimmed, the moment its full model's residual there."""
-    args = ["--altitude", "60000", "--velocity", "5000", "--alpha", "0,0.05", "--trim"]
+    """--trimmed with a surrogate: δe_trim from model.trimmed, the moment its full model's residual there."""
+    args = ["--altitude", "60000", "--velocity", "5000", "--alpha", "0,0.05", "--trimmed"]
     direct, _ = _aero_json(run_cli, *args)
     rows, _ = _aero_json(run_cli, "--method", method, *args, pre=("--artifacts", default_artifacts))
     for d, r in zip(direct, rows):
-        assert r["elevon_trim"] == pytest.approx(d["elevon_trim"], abs=2e-3)
+        assert r["trimmed_elevon"] == pytest.approx(d["trimmed_elevon"], abs=2e-3)
         assert r["lift"] == pytest.approx(d["lift"], rel=0.02)
         assert abs(r["moment"]) < 0.05 * r["lift"] * 1.0  # a residual: under 5 % of lift × 1 ft
         assert r["p_upper"] is None  # surrogates do not model the panel pressures

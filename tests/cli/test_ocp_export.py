@@ -16,7 +16,7 @@ def test_solve_ocp_output_csv_one_table_per_solve(run_cli, tmp_path, smoke_artif
     header = (tmp_path / "sol.ocp2-tfc.csv").read_text().splitlines()[0].split(",")
     assert header[:8] == ["problem [1]", "t [s]", "x [ft]", "z [ft]", "theta [rad]", "alpha [rad]", "v [ft/s]",
                           "q_control [rad/s]"]
-    assert {"z_min [ft]", "z_max [ft]", "elevon_trim [rad]", "t_max [R]", "mach [1]"} <= set(header)
+    assert {"z_min [ft]", "z_max [ft]", "trimmed_elevon [rad]", "t_max [R]", "mach [1]"} <= set(header)
     cols = read_columns(tmp_path / "sol.ocp3-tfc.csv")
     assert cols["t_max_max"][1] == 490.0 or cols["t_max_max"][1] > 0
 

@@ -149,7 +149,7 @@ def test_trim_one_matches_trim(vehicle):
 
 def test_trim_one_falls_back_when_untrimmable(vehicle):
     geom = kpanel.geometry(vehicle)
-    t = trim(vehicle, 3.0, -0.2, 1000.0, 450.0)  # far below the trim domain's alpha
+    t = trim(vehicle, 3.0, -0.2, 1000.0, 450.0)  # far below the trimmed domain's alpha
     assert not t.trimmable
     with pytest.raises(KernelFallback):
         kpanel.trim_one(geom, 3.0, -0.2, 1000.0, 450.0, 1.4)
@@ -308,12 +308,12 @@ def tfc_aero(vehicle, atmosphere, cfg):
     temp = TFCSurrogate.fit_function(
         lambda m, a: np.stack([1 + 0.1 * m * m * (0.1 - a), 1 + 0.1 * m * m * (0.1 + a), 1 + 0.12 * m * m]),
         domains=doms3[:2], basis=(6, 6), n_points=10, output_names=("t_ratio_upper", "t_ratio_lower", "t_ratio"))
-    trim = TFCSurrogate.fit_function(
+    trimmed = TFCSurrogate.fit_function(
         lambda m, a: np.stack([3e4 * a * m, 2e3 + 3e4 * a * a, 0.05 * a * m, 1 + 0.1 * m * m * (0.1 - a),
                                1 + 0.1 * m * m * (0.1 + a), 1 + 0.12 * m * m]),
         domains=doms3[:2], basis=(8, 8), n_points=12,
-        output_names=("lift", "drag", "elevon_trim", "t_ratio_upper", "t_ratio_lower", "t_ratio"))
-    return MachTFCAero(vehicle, atmosphere, full, temp, trim, cfg.constants.t_sl)
+        output_names=("lift", "drag", "trimmed_elevon", "t_ratio_upper", "t_ratio_lower", "t_ratio"))
+    return MachTFCAero(vehicle, atmosphere, full, temp, trimmed, cfg.constants.t_sl)
 
 
 def _tfc_points(n=40):
@@ -325,13 +325,13 @@ def test_tfc_model_kernels_match_the_array_path(tfc_aero):
     from hvtfc.kernels.tfc_aero import full_jac_k, trimmed_jac_k
 
     z, v, a, e = _tfc_points()
-    full, trim = tfc_aero.full(z, v, a, e, derivatives=True), tfc_aero.trimmed(z, v, a, derivatives=True)
+    full, trimmed = tfc_aero.full(z, v, a, e, derivatives=True), tfc_aero.trimmed(z, v, a, derivatives=True)
     pack = tfc_aero.kernel_pack()
     for i in range(z.size):
         _close(tfc_aero.point_full(z[i], v[i], a[i], e[i]),
                [full[k][i] for k in ("lift", "drag", "moment", "t_max")] + [full.mach[i]])
         _close(tfc_aero.point_trimmed(z[i], v[i], a[i]),
-               [trim[k][i] for k in ("lift", "drag", "elevon", "t_max")] + [trim.mach[i]])
+               [trimmed[k][i] for k in ("lift", "drag", "elevon", "t_max")] + [trimmed.mach[i]])
         ok, vals, jac, _ = full_jac_k(pack, z[i], v[i], a[i], e[i])
         assert ok
         _close(vals, [full[k][i] for k in ("lift", "drag", "moment", "t_max")])
@@ -339,8 +339,8 @@ def test_tfc_model_kernels_match_the_array_path(tfc_aero):
         _close_rows(jac, want)
         ok, vals, jac, _ = trimmed_jac_k(pack, z[i], v[i], a[i])
         assert ok
-        _close(vals, [trim[k][i] for k in ("lift", "drag", "elevon", "t_max")])
-        want = np.stack([trim.jac[k][:, i] for k in ("lift", "drag", "elevon", "t_max")])
+        _close(vals, [trimmed[k][i] for k in ("lift", "drag", "elevon", "t_max")])
+        want = np.stack([trimmed.jac[k][:, i] for k in ("lift", "drag", "elevon", "t_max")])
         _close_rows(jac, want)
 
 

@@ -239,7 +239,7 @@ def test_every_dataset_the_surrogate_stages_write_has_one_unit(tmp_path, tiny):
         bad = {k: u for k, u in a.units.items() if not re.fullmatch(UNIT, u)}
         assert bad == {}, name
     xi = read_artifact(tmp_path / "xi.h5", stage="fit-xi")
-    assert xi.units["full/xi/moment"] == "ft*lbf/ft" and xi.units["trim/xi/elevon_trim"] == "rad"
+    assert xi.units["full/xi/moment"] == "ft*lbf/ft" and xi.units["trimmed/xi/trimmed_elevon"] == "rad"
     assert xi.units["four/domains/velocity"] == "ft/s" and xi["full/xi"].shape[0] == 3
     lk = read_artifact(tmp_path / "lookup.h5", stage="build-lookup")
     assert lk.units["four/values/t_max"] == "R" and lk.units["mach/domains/alpha"] == "rad"

@@ -38,10 +38,10 @@ ROOT = Path(__file__).resolve().parents[2]
 #: smoke.toml -> tiny.toml: (pattern, replacement), each must match exactly once
 TINY = [
     (r"full_state = 12 ", "full_state = 4 "),
-    (r"zero_moment = 16 ", "zero_moment = 4 "),
+    (r"trimmed = 16 ", "trimmed = 4 "),
     (r"four_input = 8 ", "four_input = 3 "),
     (r"basis = \[6, 6, 6\]", "basis = [3, 3, 3]"),
-    (r"basis_zero_moment = \[10, 10\]", "basis_zero_moment = [3, 3]"),
+    (r"basis_trimmed = \[10, 10\]", "basis_trimmed = [3, 3]"),
     (r"basis_temperature = \[10, 10\]", "basis_temperature = [3, 3]"),
     (r"basis_four_input = \[4, 4, 4, 4\]", "basis_four_input = [2, 2, 2, 2]"),
     (r"basis_sweep = \[1, 2, 4, 6\]", "basis_sweep = [1, 2]"),

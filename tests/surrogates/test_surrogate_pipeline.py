@@ -68,16 +68,16 @@ def test_lookup_reproduces_panel_at_nodes(cfg, default_artifacts, vehicle):
 
 def test_trim_surrogate_zeroes_the_direct_moment(cfg, default_artifacts, vehicle):
     xi = load_input(default_artifacts, "fit-xi")
-    trim_tfc = TFCSurrogate.from_arrays(xi.group("trim"))
+    trimmed_tfc = TFCSurrogate.from_arrays(xi.group("trimmed"))
     rng = np.random.default_rng(5)
     m = rng.uniform(*cfg.domains.mach, 400)
-    a = rng.uniform(*cfg.domains.trim_alpha, 400)
-    de = trim_tfc.evaluate(m, a)[trim_tfc.output_names.index("elevon_trim")]
+    a = rng.uniform(*cfg.domains.trimmed_alpha, 400)
+    de = trimmed_tfc.evaluate(m, a)[trimmed_tfc.output_names.index("trimmed_elevon")]
     r = panel_method(vehicle, m, a, de, cfg.constants.p_sl, cfg.constants.t_sl)
     # the moment left is the moment slope times the fit's own elevon error
     h = 1e-6
     slope = (panel_method(vehicle, m, a, de + h, cfg.constants.p_sl, cfg.constants.t_sl).moment - r.moment) / h
-    resid = xi.meta["trim"]["residual_max"]["elevon_trim"]
+    resid = xi.meta["trimmed"]["residual_max"]["trimmed_elevon"]
     assert np.all(np.abs(r.moment) <= 3 * np.abs(slope) * max(resid, 1e-9) + 1e-3)
 
 

@@ -178,8 +178,8 @@ def test_elevon_rate_bound_holds_at_every_interval_and_is_active(cfg, tfc_aero, 
     rate_max = cfg.ocp1.flyable.elevon_rate_max
     assert rate_max > 0
     x0 = sol.result.X[0]
-    trim0 = float(tfc_aero.trimmed(x0[1], x0[4], x0[3])["elevon"])
-    u = np.concatenate([[trim0], sol.result.U[:, 0]])
+    trimmed_elevon0 = float(tfc_aero.trimmed(x0[1], x0[4], x0[3])["elevon"])
+    u = np.concatenate([[trimmed_elevon0], sol.result.U[:, 0]])
     rates = np.abs(np.diff(u)) / (sol.times[1] - sol.times[0])
     assert np.all(rates <= rate_max * (1 + 1e-6))
     assert rates.max() >= rate_max * (1 - 1e-3)  # active somewhere

@@ -180,12 +180,12 @@ def test_ocp_matches_slsqp_on_the_same_discrete_problem(cfg, solutions, tfc_aero
 
 
 def test_ocp1_from_zero_elevon_reaches_the_same_optimum(cfg, solutions, tfc_aero):
-    """The thesis's DPIP needed the trim start.  δe ≡ 0 flown open loop leaves α's range after
+    """The thesis's DPIP needed the trimmed start.  δe ≡ 0 flown open loop leaves α's range after
     five nodes, so no single-shooting iterate exists there; over growing horizons (each stage
     started from the last one's controls, the last held) DPIP reaches the same optimum."""
     ocp = build_ocp(1, cfg, tfc_aero)
     zero = np.zeros_like(ocp.u0)
-    assert np.abs(ocp.u0).min() > 0.1  # the trim start is far from zero
+    assert np.abs(ocp.u0).min() > 0.1  # the trimmed start is far from zero
     assert flyable_nodes(ocp.problem, zero) == 5
     with pytest.raises(DomainError):
         solve(ocp.problem, zero, ocp.options)

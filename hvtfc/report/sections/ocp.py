@@ -123,7 +123,7 @@ def _refly_table(checks: list[dict]) -> Table:
         "dimensionless), as the thesis defines its constraints (docs/model.md §10). The continuous "
         "checks: the deepest no-fly incursion [ft], the largest T_max excess over its limit [R] and "
         "α excess over its bounds [rad] anywhere on the sampled flight, and the largest elevon rate "
-        "[rad/s] (OCP 1: node to node of the held commands; OCP 2 and 3: of the trim elevon along "
+        "[rad/s] (OCP 1: node to node of the held commands; OCP 2 and 3: of the trimmed elevon along "
         "the flight). The re-flown cost is a check for OCP 1 only (the cost of OCP 2 and 3 depends "
         "on the controls alone, so it equals DPIP's by construction); for OCP 2 and 3 the re-flown "
         "terminal state's difference from DPIP's is shown instead.",

@@ -33,7 +33,7 @@ def section_verification(sim, trajectories, figs: FigureSet, missing: dict, gain
         return s
     s.items.append(Table(
         "table-verification", "Extra", "Full-state runs against their zero-moment runs",
-        "Each full-state run replays the trim elevon of a zero-moment run (open loop, or with the α "
+        "Each full-state run replays the trimmed elevon of a zero-moment run (open loop, or with the α "
         "feedback of eq. 2.26 on the unstable vehicle); the error is the distance between their positions. "
         "The thesis shows these as Figures 2.10–2.13 without a table.",
         [Col("vehicle", "vehicle"), Col("Q(t)", "profile"), Col("run", "run"),
