@@ -76,7 +76,7 @@ class MachTFCAero(AeroModel):
         self.smooth_temperature = smooth_temperature
         self._full_idx = _indices(full, FULL_TFC_OUTPUTS, "full-state")
         self._temp_idx = _indices(temperature, TEMPERATURE_OUTPUTS, "temperature")
-        self._trimmed_idx = _indices(trimmed, TRIMMED_TFC_OUTPUTS, "zero-moment")
+        self._trimmed_idx = _indices(trimmed, TRIMMED_TFC_OUTPUTS, "trimmed")
 
     def validity(self, trimmed: bool = False) -> Validity:
         base = super().validity()
