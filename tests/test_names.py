@@ -110,3 +110,21 @@ def test_the_old_aero_flag_is_one_line_naming_the_new_one(run_cli):
     code, out, err = run_cli("aero", "--mach", "5", "--alpha", "0.05", "--trim")
     assert code == 2 and out == ""
     assert err.strip().count("\n") == 0 and "--trim" in err and "--trimmed" in err
+
+
+def test_an_artifact_without_the_renamed_group_names_the_command_that_rebuilds_it(monkeypatch, tmp_path):
+    """An xi.h5 written before the rename has 'trim', not 'trimmed': one error, not a missing-key crash."""
+    from hvtfc.errors import ArtifactError
+    from hvtfc.pipeline import aero_loading
+
+    class Old:
+        data = {"trim/xi/lift": 0.0}
+
+        def group(self, prefix):
+            return {k[len(prefix) + 1:]: v for k, v in self.data.items() if k.startswith(prefix + "/")}
+
+    monkeypatch.setattr(aero_loading, "load_input", lambda folder, stage: Old())
+    source = aero_loading.artifact_source(tmp_path)
+    assert source("fit-xi", "trim") == {"xi/lift": 0.0}
+    with pytest.raises(ArtifactError, match=r"xi\.h5 has no group 'trimmed': rebuild it with 'hvtfc fit-xi --force'"):
+        source("fit-xi", "trimmed")

@@ -11,7 +11,7 @@ from pathlib import Path
 
 from hvtfc.aero import AeroModel, DirectAero, registry
 from hvtfc.errors import ArtifactError, InputError
-from hvtfc.pipeline.base import load_input
+from hvtfc.pipeline.base import artifact_path, load_input
 
 
 def artifact_source(artifacts: str | Path | None = None) -> registry.Source:
@@ -22,7 +22,11 @@ def artifact_source(artifacts: str | Path | None = None) -> registry.Source:
     def source(stage: str, group: str):
         if stage not in opened:
             opened[stage] = load_input(folder, stage)
-        return opened[stage].group(group)
+        arrays = opened[stage].group(group)
+        if not arrays:  # e.g. an artifact written before a group was renamed
+            raise ArtifactError(f"{artifact_path(folder, stage)} has no group '{group}': "
+                                f"rebuild it with 'hvtfc {stage} --force'")
+        return arrays
 
     return source
 
