@@ -25,6 +25,14 @@ def bounded(lo=None, hi=None, *, default=dataclasses.MISSING, choices=None, leng
 
     ``lo_open=True`` excludes ``lo`` itself (a physical constant that must be
     strictly positive, or γ > 1).
+
+    Args:
+        lo: the smallest allowed value (None: no lower bound), in the field's unit.
+        hi: the largest allowed value (None: no upper bound), in the field's unit.
+        default: the field's default (none: the key is required).
+        choices: the allowed values (None: any in range).
+        length: the required list length (None: a scalar field).
+        lo_open: exclude ``lo`` itself.
     """
     md = {"lo": lo, "hi": hi, "choices": choices, "length": length, "lo_open": lo_open}
     return field(default=default, metadata=md)

@@ -23,7 +23,12 @@ def _cells(r: dict) -> list:
 
 
 def verdict(nr: dict) -> str:
-    """The negative result in words: reproduced or not, and which approaches break it."""
+    """The negative result in words: reproduced or not, and which approaches break it.
+
+    Args:
+        nr: the carleman artifact's negative-result record (``reproduced``, and
+            ``slower``/``less_accurate`` mapping each approach to a bool).
+    """
     def which(key: str, word: str) -> str:
         names = [SHORT.get(k, k) for k, v in nr[key].items() if not v]
         return f"{', '.join(names)} not {word}" if names else ""

@@ -40,6 +40,7 @@ err_console = Console(stderr=True, highlight=False)
 
 
 def state() -> State:
+    """The global options of this invocation (``--config``, ``--artifacts``, ``--force``, ...)."""
     return _STATE
 
 
@@ -56,13 +57,21 @@ def config() -> Config:
 
 
 def info(msg: str) -> None:
-    """A status line (suppressed by --quiet); goes to stderr so stdout stays parseable."""
+    """A status line (suppressed by --quiet); goes to stderr so stdout stays parseable.
+
+    Args:
+        msg: the line, rich markup allowed.
+    """
     if not _STATE.quiet:
         err_console.print(msg)
 
 
 def warn(msg: str) -> None:
-    """A warning line on stderr, printed even with --quiet (a result the user must not miss)."""
+    """A warning line on stderr, printed even with --quiet (a result the user must not miss).
+
+    Args:
+        msg: the line, printed as is (no markup).
+    """
     err_console.print(msg, markup=False, highlight=False, soft_wrap=True)
 
 
@@ -77,6 +86,11 @@ def json_document(obj, schema: str | None = None, units: dict[str, str] | None =
     ``hvtfc.solve-ocp/1``); a list of rows becomes ``{"rows": [...]}``; keys are
     snake_case, and ``units`` maps each numeric key to its unit (``"1"`` for a
     dimensionless number) beside the values.
+
+    Args:
+        obj: the payload: a dict (its keys join the document) or a list of rows.
+        schema: the schema name (``"solve-ocp"``) or a full ``"hvtfc.NAME/1"``.
+        units: unit of each numeric key (``{"time_s": "s"}``).
     """
     if schema is None and isinstance(obj, dict) and "schema" in obj:
         schema = obj["schema"]  # a document that names its own schema keeps it
@@ -93,7 +107,13 @@ def json_document(obj, schema: str | None = None, units: dict[str, str] | None =
 
 
 def print_json(obj, schema: str | None = None, units: dict[str, str] | None = None) -> None:
-    """Machine-readable output on stdout: one JSON object (:func:`json_document`); NaN is null."""
+    """Machine-readable output on stdout: one JSON object (:func:`json_document`); NaN is null.
+
+    Args:
+        obj: the payload, as for :func:`json_document`.
+        schema: the schema name, as for :func:`json_document`.
+        units: unit of each numeric key, as for :func:`json_document`.
+    """
     import math
     import sys
 
@@ -121,7 +141,12 @@ def _json_default(o):
 
 
 def parse_list(text: str | None, name: str) -> list[float] | None:
-    """Comma-separated numbers, e.g. ``--alpha 0,0.05,0.1``."""
+    """Comma-separated numbers, e.g. ``--alpha 0,0.05,0.1``.
+
+    Args:
+        text: the option's value (None: not given, returns None).
+        name: the option's name without ``--``, for the error message.
+    """
     if text is None:
         return None
     try:
@@ -138,6 +163,10 @@ def unit_header(name: str, units: dict[str, str]) -> str:
 
     A name that ends in its unit (``altitude_ft``) drops that suffix for the
     bracket (``altitude [ft]``); a name without a unit in ``units`` is left alone.
+
+    Args:
+        name: the column name.
+        units: unit of each column (``"1"`` for a dimensionless one).
     """
     unit = units.get(name)
     if unit is None:
@@ -146,6 +175,14 @@ def unit_header(name: str, units: dict[str, str]) -> str:
 
 
 def table(title: str, columns: list[str], rows: list[list], fmt: str = "{:.5g}") -> Table:
+    """A rich table of ``rows``, every column right-aligned and folded (never cut) when too wide.
+
+    Args:
+        title: the table's title.
+        columns: the column headers (with their units, :func:`unit_header`).
+        rows: one list of cells per row; floats are formatted with ``fmt``, None is a dash.
+        fmt: the format of a float cell.
+    """
     from rich.markup import escape
 
     # numbers are never cut ('0.2…'): a column too wide for the terminal folds its cells onto more lines
@@ -165,6 +202,14 @@ def show_table(title: str, columns: list[str], rows: list[list], fmt: str = "{:.
     Each part repeats the first ``keys`` columns (what identifies a row) and
     says ``(part k of n)``; numbers are never cut. Piped output is never split
     (its width is :data:`PIPE_WIDTH`).
+
+    Args:
+        title: the table's title.
+        columns: the column headers.
+        rows: one list of cells per row.
+        fmt: the format of a float cell.
+        keys: how many leading columns identify a row (repeated in every part).
+        out: the console to print on (default: stdout's).
     """
     from rich.measure import Measurement
 
@@ -202,6 +247,10 @@ def progress_bar(description: str, total: float = 1.0):
     Silent with --quiet, and when stderr is not a terminal: there a bar is
     printed once at the end, so a failing stage would leave a half-done bar
     above its one-line error (the status line after a stage says what it did).
+
+    Args:
+        description: the bar's first label.
+        total: the bar's length (``update``'s fraction is of this).
     """
     if _STATE.quiet or not err_console.is_terminal:
         yield lambda *a, **k: None
@@ -225,7 +274,12 @@ def progress_bar(description: str, total: float = 1.0):
 
 
 def run_stage_cli(name: str, options: dict | None = None):
-    """Run one pipeline stage with a progress bar; prints whether it was cached or built."""
+    """Run one pipeline stage with a progress bar; prints whether it was cached or built.
+
+    Args:
+        name: the stage's name (``"solve-ocp"``).
+        options: the stage's command-line options (part of its cache key).
+    """
     import time
 
     from hvtfc.pipeline.stage import run_stage

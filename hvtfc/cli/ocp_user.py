@@ -53,7 +53,20 @@ def _bounds(text: str | None) -> dict[str, tuple[float | None, float | None]]:
 
 
 def build_spec(preset: int, start, tf, nodes, target, bound, settings, guess):
-    """The :class:`~hvtfc.thesis.spec.ProblemSpec` the options describe."""
+    """The :class:`~hvtfc.thesis.spec.ProblemSpec` the options describe.
+
+    Args:
+        preset: the thesis problem it starts from, 1, 2 or 3.
+        start: ``--start``, the start state ``x,z,θ,α,v[,Q]`` [ft, ft, rad, rad, ft/s, rad/s]
+            (None: the config's simulation start).
+        tf: ``--tf``, the horizon [s] (None: the preset's).
+        nodes: ``--nodes``, the node count (None: the preset's).
+        target: ``--target``, final-state targets ``name=value,...`` in the states' units
+            (z [ft], v [ft/s], alpha [rad], ...).
+        bound: ``--bound``, path limits ``name=LO:HI,...`` in the states' units (or mach [-]).
+        settings: ``--set``, keys of the preset's config section ``name=value,...``.
+        guess: ``--guess``, a CSV or HDF5 table of initial controls (None: the preset's guess).
+    """
     from hvtfc.cli.simulate_cmd import _start
     from hvtfc.thesis.spec import ProblemSpec, configured
 
@@ -72,7 +85,15 @@ def build_spec(preset: int, start, tf, nodes, target, bound, settings, guess):
 
 
 def solve_user(spec, aero_name: str, hessian, output: Path | None, json_out: bool) -> None:
-    """Solve one user problem, print its summary (or JSON), write ``--output``."""
+    """Solve one user problem, print its summary (or JSON), write ``--output``.
+
+    Args:
+        spec: the problem (:func:`build_spec`).
+        aero_name: the aerodynamic model it is solved with (``"tfc"``, ``"lookup"``, ...).
+        hessian: ``"full"``, ``"gauss-newton"`` or None (the config's per problem).
+        output: the table of its nodes to write (None: none).
+        json_out: print one JSON object instead of the table.
+    """
     from hvtfc.cli.common import progress_bar
     from hvtfc.io import write_table
     from hvtfc.pipeline.aero_loading import load_aero
@@ -116,7 +137,12 @@ def _solve_rows(cfg, artifact, p: int, a: str, prefix: str | None = None):
 
 
 def artifact_columns(artifact, solve: str | None) -> tuple[dict, str]:
-    """Columns of one solve (``ocp<p>/<aero>``, default the first) of a solve-ocp artifact, and its label."""
+    """Columns of one solve (``ocp<p>/<aero>``, default the first) of a solve-ocp artifact, and its label.
+
+    Args:
+        artifact: the solve-ocp artifact.
+        solve: ``--solve``, the solve's label ``ocp<p>/<aero>`` (None: the first).
+    """
     import numpy as np
 
     solves = [f"ocp{r['problem']}/{r['aero']}" for r in artifact.meta.get("table_4_2") or []]
@@ -132,7 +158,13 @@ def artifact_columns(artifact, solve: str | None) -> tuple[dict, str]:
 
 
 def export_solves(artifact, rows_4_2: list[dict], output: Path) -> list[Path]:
-    """The pipeline's solutions as tables: one file, or one per solve (``NAME.ocp<p>-<aero>.csv``) when several."""
+    """The pipeline's solutions as tables: one file, or one per solve (``NAME.ocp<p>-<aero>.csv``) when several.
+
+    Args:
+        artifact: the solve-ocp artifact.
+        rows_4_2: its Table 4.2 rows (each with ``problem``, ``aero`` and ``variant``).
+        output: the table to write (CSV or HDF5 by its suffix).
+    """
     from hvtfc.io import write_table
 
     solves = [(r["problem"], r["aero"], r.get("variant", "thesis")) for r in rows_4_2]

@@ -37,19 +37,34 @@ STAGE_NODES = (0.0, 0.5, 0.5, 1.0)
 def stage_state(x, k_prev, c: float, dt: float):
     """The argument ``x + c dt k_prev`` of an RK4 stage (``x`` itself for ``c = 0``).
 
-    ``k_prev`` is the previous stage's rate, ``c`` the stage's fraction of the step ``dt`` [s].
+    Args:
+        x: states at the step's start ``(B, n)``.
+        k_prev: the previous stage's rates ``(B, n)`` (unused for ``c = 0``).
+        c: the stage's fraction of the step [-].
+        dt: the step [s].
     """
     return x if c == 0.0 else x + (c * dt) * k_prev
 
 
 def increment(ks, dt: float):
-    """``dt/6 (k1 + 2 k2 + 2 k3 + k4)`` of the four stage values ``ks`` (rates, or their derivatives)."""
+    """``dt/6 (k1 + 2 k2 + 2 k3 + k4)`` of the four stage values ``ks`` (rates, or their derivatives).
+
+    Args:
+        ks: the four stage values, each ``(B, n, ...)``.
+        dt: the step [s].
+    """
     k1, k2, k3, k4 = ks
     return (dt / 6.0) * (k1 + 2 * k2 + 2 * k3 + k4)
 
 
 def combine(x, ks, dt: float):
-    """``x⁺ = x + dt/6 (k1 + 2 k2 + 2 k3 + k4)`` from the four stage rates ``ks`` over the step ``dt`` [s]."""
+    """``x⁺ = x + dt/6 (k1 + 2 k2 + 2 k3 + k4)`` from the four stage rates ``ks`` over the step ``dt`` [s].
+
+    Args:
+        x: states at the step's start ``(B, n)``.
+        ks: the four stage rates, each ``(B, n)``.
+        dt: the step [s].
+    """
     return x + increment(ks, dt)
 
 
@@ -60,7 +75,7 @@ def rk4_step(field, x, u, dt: float, order: int = 0):
         field: ``field(x, u, order)`` (see the module docstring).
         x: states ``(B, n)``.
         u: controls ``(B, m)``.
-        dt: step.
+        dt: the step [s].
         order: 0, 1 (Jacobians ``Fx = ∂x⁺/∂x``, ``Fu = ∂x⁺/∂u``) or 2 (also
             the second partials ``Fxx``, ``Fxu``, ``Fuu``).
     """
@@ -127,6 +142,13 @@ def stage_states(field, x, u, dt: float, jacobian: bool = False):
     approximate the states at ``t + dt/2`` (twice) and ``t + dt``; path
     constraints imposed there act between the nodes.
 
+    Args:
+        field: ``field(x, u, order)`` (see the module docstring).
+        x: states at the step's start ``(B, n)``.
+        u: controls held over the step ``(B, m)``.
+        dt: the step [s].
+        jacobian: also return the stage states' exact partials.
+
     Returns:
         ``Z (B, 3, n)``; with ``jacobian`` also ``Zx (B, 3, n, n)`` and
         ``Zu (B, 3, n, m)``, exact: ``∂z_i/∂x = I + c_i dt ∂k_(i-1)/∂x`` and
@@ -151,6 +173,9 @@ def dense_weights(theta):
     ``x(t + θ dt) ≈ x + dt Σ b_i(θ) k_i`` with ``b1 = θ − 3θ²/2 + 2θ³/3``,
     ``b2 = b3 = θ² − 2θ³/3``, ``b4 = −θ²/2 + 2θ³/3``; at ``θ = 1`` they are the
     step's own weights (1/6, 1/3, 1/3, 1/6).
+
+    Args:
+        theta: the fractions θ of the step ``(S,)`` [-], in [0, 1].
     """
     t = np.asarray(theta, dtype=float)[:, None]
     b23 = t**2 - 2 * t**3 / 3
@@ -159,6 +184,14 @@ def dense_weights(theta):
 
 def dense_states(field, x, u, dt: float, theta, jacobian: bool = False):
     """States at ``t + θ_s dt`` inside one RK4 step from its own stages (no further field evaluations).
+
+    Args:
+        field: ``field(x, u, order)`` (see the module docstring).
+        x: states at the step's start ``(B, n)``.
+        u: controls held over the step ``(B, m)``.
+        dt: the step [s].
+        theta: the fractions θ of the step ``(S,)`` [-], in [0, 1].
+        jacobian: also return the points' exact partials.
 
     Returns:
         ``Z (B, S, n)``; with ``jacobian`` also ``Zx (B, S, n, n)`` and
@@ -183,6 +216,14 @@ def step_and_points(field, x, u, dt: float, theta=None, jacobian: bool = False):
     states of :func:`stage_states`. Returns ``(x⁺, Z)`` or, with ``jacobian``,
     ``(x⁺, Fx, Fu, Z, Zx, Zu)``; ``x⁺``, ``Fx`` and ``Fu`` are those of
     :func:`rk4_step` (the same operations).
+
+    Args:
+        field: ``field(x, u, order)`` (see the module docstring).
+        x: states at the step's start ``(B, n)``.
+        u: controls held over the step ``(B, m)``.
+        dt: the step [s].
+        theta: the fractions θ of the step ``(S,)`` [-] (None: the stage states).
+        jacobian: also return the step's and the points' exact partials.
     """
     zs, ks, kx, ku = _stages(field, x, u, dt, jacobian)
     xn = combine(x, ks, dt)
