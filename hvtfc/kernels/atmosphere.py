@@ -33,7 +33,12 @@ _N_LAYERS = _H_BASE.size
 
 
 def atmosphere_params(atm) -> np.ndarray:
-    """The atmosphere as compiled kernels take it: (z_min, z_max, R_earth [ft], a_SL, P_SL, T_SL)."""
+    """The atmosphere as compiled kernels take it: (z_min, z_max, R_earth [ft], a_SL, P_SL, T_SL).
+
+    Args:
+        atm: the :class:`~hvtfc.physics.atmosphere.Atmosphere` (range [ft], sea-level
+            a [ft/s], P [psf], T [R]).
+    """
     return np.array([atm.z_min_ft, atm.z_max_ft, atm.earth_radius_ft, atm.a_sl, atm.p_sl, atm.t_sl],
                     dtype=np.float64)
 
@@ -93,6 +98,11 @@ def freestream_derivs_k(params, z, v):
 
 def freestream_one(atm, z: float, v: float) -> tuple[float, float, float, float]:
     """(δ, φ, a [ft/s], Mach) at one altitude z [ft] and speed v [ft/s] of ``atm``.
+
+    Args:
+        atm: the :class:`~hvtfc.physics.atmosphere.Atmosphere`.
+        z: geometric altitude [ft].
+        v: airspeed [ft/s].
 
     Raises:
         KernelFallback: z outside the atmosphere's range or v not finite (the

@@ -172,7 +172,15 @@ def pressure_and_slope_k(m, p, theta, g):
 
 
 def turn_one(m: float, p: float, t: float, theta: float, g: float) -> tuple[float, float, float]:
-    """(M₂, P₂, T₂) of :func:`turn_k`; raises :class:`~hvtfc.kernels.KernelFallback` where it is not ok."""
+    """(M₂, P₂, T₂) of :func:`turn_k`; raises :class:`~hvtfc.kernels.KernelFallback` where it is not ok.
+
+    Args:
+        m: the upstream Mach number [-], > 1.
+        p: the upstream pressure [psf] (P₂ comes back in the same unit).
+        t: the upstream temperature [R] (T₂ likewise).
+        theta: the turn [rad], > 0 a compression (shock), < 0 an expansion.
+        g: the ratio of specific heats γ [-].
+    """
     try:
         ok, m2, p2, t2 = turn_k(float(m), float(p), float(t), float(theta), float(g))
     except FLOAT_ERRORS:
@@ -183,7 +191,14 @@ def turn_one(m: float, p: float, t: float, theta: float, g: float) -> tuple[floa
 
 
 def pressure_and_slope_one(m: float, p: float, theta: float, g: float) -> tuple[float, float]:
-    """(P₂, dP₂/dθ) of :func:`pressure_and_slope_k`; raises KernelFallback where it is not ok."""
+    """(P₂, dP₂/dθ) of :func:`pressure_and_slope_k`; raises KernelFallback where it is not ok.
+
+    Args:
+        m: the upstream Mach number [-], > 1.
+        p: the upstream pressure [psf] (P₂ in the same unit, dP₂/dθ in it per rad).
+        theta: the turn [rad].
+        g: the ratio of specific heats γ [-].
+    """
     try:
         ok, p2, slope = pressure_and_slope_k(float(m), float(p), float(theta), float(g))
     except FLOAT_ERRORS:

@@ -22,7 +22,13 @@ from hvtfc.kernels._jit import FLOAT_ERRORS, njit
 
 
 def point_axes(domains: np.ndarray, nodes, slack: float) -> np.ndarray:
-    """Per input (a, b, lowest and highest accepted value, n) as :func:`interpolate_k` takes them."""
+    """Per input (a, b, lowest and highest accepted value, n) as :func:`interpolate_k` takes them.
+
+    Args:
+        domains: the table's interval per input ``(d, 2)``, in each input's unit.
+        nodes: the node count per input ``(d,)``.
+        slack: the tolerance beyond each end, a fraction of its width [-].
+    """
     out = []
     for (a, b), n in zip(domains, nodes, strict=True):
         w = b - a
@@ -75,7 +81,15 @@ def interpolate_k(axes, values, x, strict, snap):
 
 
 def interpolate_one(axes, values: np.ndarray, point, strict: bool, snap: float) -> np.ndarray:
-    """Outputs ``(n_outputs,)`` of :func:`interpolate_k`; raises KernelFallback where it is not ok."""
+    """Outputs ``(n_outputs,)`` of :func:`interpolate_k`; raises KernelFallback where it is not ok.
+
+    Args:
+        axes: :func:`point_axes` ``(d, 5)``.
+        values: the table ``(n_outputs, ∏n)``.
+        point: the d inputs ``(d,)``, in the inputs' units.
+        strict: fail (KernelFallback) outside the accepted intervals instead of extrapolating.
+        snap: the distance from a node, in cells [-], within which a position is the node.
+    """
     x = np.asarray(point, dtype=np.float64).reshape(-1)
     try:
         ok, out = interpolate_k(axes, values, x, bool(strict), float(snap))

@@ -32,7 +32,11 @@ _NAN = math.nan
 
 
 def geometry(vehicle: Vehicle) -> np.ndarray:
-    """The vehicle as the kernels take it: angles [rad], lengths [ft], arms (x, z) [ft], chord, limit."""
+    """The vehicle as the kernels take it: angles [rad], lengths [ft], arms (x, z) [ft], chord, limit.
+
+    Args:
+        vehicle: the :class:`~hvtfc.physics.vehicle.Vehicle` (angles [rad], lengths [ft]).
+    """
     v = vehicle
     arms = v.arms()
     out = [v.tau_u, v.tau_l, v.tau_a, v.length_upper, v.length_fore, v.length_nacelle, v.length_aft]
@@ -184,6 +188,15 @@ def direct_trimmed_k(geom, atm, z, v, alpha, g):
 def panel_one(geom, m: float, alpha: float, elevon: float, p: float, t: float, g: float):
     """(lift, drag [lbf/ft], moment [ft·lbf/ft], T_max [R]) of :func:`panel_k`.
 
+    Args:
+        geom: :func:`geometry` of the vehicle ``(n,)``.
+        m: the freestream Mach number [-], > 1.
+        alpha: the angle of attack [rad].
+        elevon: the elevon deflection [rad].
+        p: the freestream pressure [psf].
+        t: the freestream temperature [R].
+        g: the ratio of specific heats γ [-].
+
     Raises:
         KernelFallback: where :func:`panel_k` is not ok.
     """
@@ -199,6 +212,15 @@ def panel_one(geom, m: float, alpha: float, elevon: float, p: float, t: float, g
 
 def trim_one(geom, m: float, alpha: float, p: float, t: float, g: float, xtol: float = 1e-13):
     """(δe_trim [rad], lift, drag [lbf/ft], T_max [R]) of :func:`trim_k`.
+
+    Args:
+        geom: :func:`geometry` of the vehicle ``(n,)``.
+        m: the freestream Mach number [-], > 1.
+        alpha: the angle of attack [rad].
+        p: the freestream pressure [psf].
+        t: the freestream temperature [R].
+        g: the ratio of specific heats γ [-].
+        xtol: Newton's tolerance on δe [rad].
 
     Raises:
         KernelFallback: where :func:`trim_k` is not ok.

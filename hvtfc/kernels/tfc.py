@@ -25,7 +25,13 @@ from hvtfc.kernels._jit import FLOAT_ERRORS, njit
 
 
 def point_axes(domains: np.ndarray, basis, slack: float) -> np.ndarray:
-    """Per input (lower end, 2/width, lowest and highest accepted value, N) as the kernel takes them."""
+    """Per input (lower end, 2/width, lowest and highest accepted value, N) as the kernel takes them.
+
+    Args:
+        domains: the fit's interval per input ``(d, 2)``, in each input's unit.
+        basis: the Legendre basis size N per input ``(d,)``.
+        slack: the tolerance beyond each end, a fraction of its width [-].
+    """
     out = []
     for (a, b), n in zip(domains, basis, strict=True):
         w = b - a
@@ -214,6 +220,12 @@ def derivatives_k(axes, xi_t, x, strict, order):
 def values_one(axes, xi_t: np.ndarray, values, strict: bool) -> np.ndarray:
     """Outputs ``(n_outputs,)`` at one point given as d floats in physical units.
 
+    Args:
+        axes: :func:`point_axes` ``(d, 5)``.
+        xi_t: the fit's coefficients ``(∏N, n_outputs)``.
+        values: the d inputs ``(d,)``, in the inputs' units.
+        strict: fail (KernelFallback) outside the accepted intervals instead of extrapolating.
+
     Raises:
         KernelFallback: a wrong number of inputs, a non-finite value, or
             (strict) a value outside its interval.
@@ -229,7 +241,15 @@ def values_one(axes, xi_t: np.ndarray, values, strict: bool) -> np.ndarray:
 
 
 def derivatives_one(axes, xi_t: np.ndarray, values, strict: bool, order: int = 1):
-    """(values, gradient, Hessian) of :func:`derivatives_k` at one point; KernelFallback where not ok."""
+    """(values, gradient, Hessian) of :func:`derivatives_k` at one point; KernelFallback where not ok.
+
+    Args:
+        axes: :func:`point_axes` ``(d, 5)``.
+        xi_t: the fit's coefficients ``(∏N, n_outputs)``.
+        values: the d inputs ``(d,)``, in the inputs' units.
+        strict: fail (KernelFallback) outside the accepted intervals instead of extrapolating.
+        order: 0, 1 (also the gradient) or 2 (also the Hessian).
+    """
     x = np.asarray(values, dtype=np.float64).reshape(-1)
     try:
         ok, val, grad, hess = derivatives_k(axes, np.ascontiguousarray(xi_t), x, bool(strict), int(order))

@@ -37,7 +37,14 @@ _N_INTS = 16
 
 
 def make_pack(atm_params, fits, ints, t_sl: float) -> np.ndarray:
-    """The flat pack of :func:`unpack` from the atmosphere, three (axes, ξ matrix) pairs, 16 ints, T_SL."""
+    """The flat pack of :func:`unpack` from the atmosphere, three (axes, ξ matrix) pairs, 16 ints, T_SL.
+
+    Args:
+        atm_params: :func:`~hvtfc.kernels.atmosphere.atmosphere_params` ``(6,)``.
+        fits: the full, temperature and trimmed fits, each ``(axes (d, 5), ξ (∏N, n_outputs))``.
+        ints: the 16 positions and flags of the module docstring ``(16,)``.
+        t_sl: the sea-level temperature T_SL [R].
+    """
     parts = [np.asarray(ints, dtype=np.float64).reshape(_N_INTS), [float(t_sl)],
              np.asarray(atm_params, dtype=np.float64)]
     for axes, xi_t in fits:

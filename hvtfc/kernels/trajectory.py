@@ -28,7 +28,12 @@ _INF = math.inf
 
 
 def limits_array(limits, full_state: bool) -> np.ndarray:
-    """A :class:`~hvtfc.dynamics.Limits` (or None) as the compiled domain check takes it."""
+    """A :class:`~hvtfc.dynamics.Limits` (or None) as the compiled domain check takes it.
+
+    Args:
+        limits: the domain (α [rad], z [ft], v [ft/s], δe [rad], Mach [-]); None: no check.
+        full_state: the model has the elevon as its control (its limit is checked).
+    """
     if limits is None:
         return np.array([0.0] + [0.0] * 12)
     vel = limits.velocity or (-_INF, _INF)
