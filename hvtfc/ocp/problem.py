@@ -273,6 +273,13 @@ def check_problem(problem: Problem, U: ArrayLike) -> None:
     :class:`~hvtfc.errors.InputError` naming it and what it must return, before
     the solver reshapes anything. Exceptions the functions raise themselves
     pass through.
+
+    Parameters
+    ----------
+    problem:
+        The problem to check.
+    U:
+        The initial controls, shape ``(N - 1, m)``.
     """
     U = np.asarray(U, dtype=float)
     n, m = problem.n, U.shape[1]
@@ -332,6 +339,17 @@ def infeasibility(problem: Problem, c: ArrayLike, h: ArrayLike, hf: ArrayLike,
     terminal-equality values at the returned point; an inequality counts as
     violated above ``ineq_tol``, an equality when ``|h| > eq_tol``. Y is in the
     constraint's own (possibly scaled) unit, as the problem returns it.
+
+    Parameters
+    ----------
+    problem:
+        The problem (its constraint names label the violation).
+    c, h, hf:
+        The constraint values, shapes ``(K, p)``, ``(K, q)`` and ``(r,)``.
+    ineq_tol:
+        The largest inequality value that is not a violation, in the constraint's unit.
+    eq_tol:
+        The largest ``|h|`` that is not a violation, in the constraint's unit.
     """
     worst: tuple[float, str] | None = None
     c, h, hf = (np.asarray(a, dtype=float) for a in (c, h, hf))

@@ -31,6 +31,17 @@ STATE_UNITS = ("ft", "ft", "rad", "rad", "ft/s", "rad/s")
 
 
 def solve_all(cfg, inputs, options, progress, artifacts=None):
+    """Stage ``solve-ocp``: each problem of ``solve.problems`` with each aero model and variant, re-flown.
+
+    Options (part of the key): ``problems``, ``aero``, ``variants``, ``hessian``.
+
+    Args:
+        cfg: the loaded config.
+        inputs: ``{stage name: artifact}`` of the stages it reads.
+        options: its options (see the stage's ``defaults`` in :data:`hvtfc.pipeline.stages.STAGES`).
+        progress: ``progress(description, fraction)`` callback.
+        artifacts: the artifacts folder (default ``artifacts``).
+    """
     from hvtfc.pipeline.aero_loading import load_aero
 
     problems = tuple(options.get("problems") or cfg.solve.problems)
@@ -67,12 +78,25 @@ def solve_all(cfg, inputs, options, progress, artifacts=None):
 
 
 def variant_prefix(variant: str, p: int, a: str) -> str:
-    """Where a solution's arrays live: ``ocpP/AERO`` (thesis, as before) or ``flyable/ocpP/AERO``."""
+    """Where a solution's arrays live: ``ocpP/AERO`` (thesis, as before) or ``flyable/ocpP/AERO``.
+
+    Args:
+        variant: ``"thesis"`` or ``"flyable"``.
+        p: the problem, 1, 2 or 3.
+        a: the aero model's name (``"tfc"``, ``"direct"``).
+    """
     return f"ocp{p}/{a}" if variant == "thesis" else f"{variant}/ocp{p}/{a}"
 
 
 def solution_data(cfg, p: int, sol, check: dict) -> tuple[dict, dict]:
-    """The arrays (and units) stored for one solution; state histories one state per dataset."""
+    """The arrays (and units) stored for one solution; state histories one state per dataset.
+
+    Args:
+        cfg: the loaded config.
+        p: the problem, 1, 2 or 3.
+        sol: its :class:`~hvtfc.thesis.problems.OCPSolution`.
+        check: its re-flight (:func:`hvtfc.thesis.refly.refly`).
+    """
     r = sol.result
     ns = 6 if p == 1 else 5
     data, units = {}, {}
@@ -94,7 +118,15 @@ def solution_data(cfg, p: int, sol, check: dict) -> tuple[dict, dict]:
 
 
 def table_row(cfg, p: int, a: str, sol, check: dict) -> dict:
-    """One row of Table 4.2: the solve, its re-flight (continuous checks, verdict) and the thesis's numbers."""
+    """One row of Table 4.2: the solve, its re-flight (continuous checks, verdict) and the thesis's numbers.
+
+    Args:
+        cfg: the loaded config.
+        p: the problem, 1, 2 or 3.
+        a: the aero model's name.
+        sol: its :class:`~hvtfc.thesis.problems.OCPSolution`.
+        check: its re-flight (:func:`hvtfc.thesis.refly.refly`).
+    """
     r = sol.result
     th = tt.TABLE_4_2[(p, a)]
     return {
@@ -130,7 +162,15 @@ def _states(arr, ns: int) -> Columns:
 def figure_data(cfg, p: int, sol, check: dict, ns: int) -> tuple[dict, dict]:
     """What Figures 4.1–4.5 need beyond the solution: the re-flight sampled
     :data:`~hvtfc.thesis.refly.SAMPLES` times per node interval (when it completed)
-    and, for OCP 3, T_max [R] along the uncontrolled path."""
+    and, for OCP 3, T_max [R] along the uncontrolled path.
+
+    Args:
+        cfg: the loaded config.
+        p: the problem, 1, 2 or 3.
+        sol: its :class:`~hvtfc.thesis.problems.OCPSolution`.
+        check: its re-flight (:func:`hvtfc.thesis.refly.refly`).
+        ns: the number of states stored (6 for OCP 1, else 5).
+    """
     data, units = {}, {}
     if check.get("fine_states") is not None:
         data["refly_fine_states"] = _states(check["fine_states"], ns)

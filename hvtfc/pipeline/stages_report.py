@@ -87,7 +87,11 @@ def load_bench(artifacts: str | Path) -> tuple[list[dict] | None, str]:
 
 
 def bench_provenance_note(prov) -> str:
-    """One line naming the commit, date, machine and config the benchmark rows were measured with."""
+    """One line naming the commit, date, machine and config the benchmark rows were measured with.
+
+    Args:
+        prov: ``bench.json``'s ``provenance`` object (anything else: unknown provenance).
+    """
     if not isinstance(prov, dict):
         return "Measured with no recorded provenance (an older bench.json): commit, date and machine unknown."
     m = prov.get("machine") or {}

@@ -124,19 +124,31 @@ def big_pct(limit: float = 10.0):
 
 
 def worse_than_thesis(v) -> bool:
-    """A cell flag for an "ours / thesis" ratio of an error or a time: above 1 is worse than the thesis."""
+    """A cell flag for an "ours / thesis" ratio of an error or a time: above 1 is worse than the thesis.
+
+    Args:
+        v: the ratio [-] (None or NaN: no flag).
+    """
     f = finite(v)
     return f is not None and f > 1.0
 
 
 def more_than_thesis(v) -> bool:
-    """A cell flag for a Δ = ours − thesis of a count (iterations): above 0 is worse."""
+    """A cell flag for a Δ = ours − thesis of a count (iterations): above 0 is worse.
+
+    Args:
+        v: the difference, a count [-] (None or NaN: no flag).
+    """
     f = finite(v)
     return f is not None and f > 0.0
 
 
 def count_diff(v) -> str:
-    """A signed count difference: +38, −2, 0."""
+    """A signed count difference: +38, −2, 0.
+
+    Args:
+        v: the difference, a count [-].
+    """
     return signed(v, 0, "")
 
 

@@ -99,7 +99,13 @@ def _path_panel(ax, cols: dict) -> None:
 
 
 def plot_table(cols: dict[str, np.ndarray], path: str | Path, title: str | None = None) -> Path:
-    """Draw a trajectory or solution table ``cols`` to ``path`` (.png, .svg or .pdf); returns the path."""
+    """Draw a trajectory or solution table ``cols`` to ``path`` (.png, .svg or .pdf); returns the path.
+
+    Args:
+        cols: the table's columns by name (``t`` [s] required; ``x``, ``z`` [ft], ``alpha`` [rad], ...).
+        path: the figure to write.
+        title: the figure's title (None: none).
+    """
     if "t" not in cols:
         raise InputError(f"nothing to plot: the table has no t column (columns: {', '.join(cols)})")
     t = np.asarray(cols["t"], dtype=float)
