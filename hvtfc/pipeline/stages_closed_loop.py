@@ -71,6 +71,15 @@ def _case_meta(r: dict) -> dict:
 
 
 def closed_loop(cfg, inputs, options, progress, artifacts=None):
+    """Stage ``closed-loop``: the nominal plan, then every case flown closed and open loop on Dask.
+
+    Args:
+        cfg: the loaded config.
+        inputs: ``{stage name: artifact}`` of the stages it reads.
+        options: its options (see the stage's ``defaults`` in :data:`hvtfc.pipeline.stages.STAGES`).
+        progress: ``progress(description, fraction)`` callback.
+        artifacts: the artifacts folder (default ``artifacts``).
+    """
     from hvtfc.aero import DirectAero
     from hvtfc.guidance import run_cases
     from hvtfc.physics import atmosphere_from_config, vehicle_from_config

@@ -26,7 +26,13 @@ def _case_ids(art) -> list[str]:
 
 
 def fan_figure(cfg, art, path) -> Path | None:
-    """Altitude over downrange (OCP 2, 3; with the zones and the terminal target) or α(t) (OCP 1)."""
+    """Altitude over downrange (OCP 2, 3; with the zones and the terminal target) or α(t) (OCP 1).
+
+    Args:
+        cfg: the loaded config (the zones, OCP 1's α_ref [rad]).
+        art: the closed-loop stage's artifact.
+        path: the PNG to write.
+    """
     if "nominal/states" not in art.data:
         return None
     number = art.meta.get("problem", 2)
@@ -85,7 +91,12 @@ def _panel(ax, closed, opened, label: str) -> None:
 
 
 def histogram_figure(art, path) -> Path | None:
-    """|terminal errors|, the worst zone incursion and the worst T_max excess, closed beside open loop."""
+    """|terminal errors|, the worst zone incursion and the worst T_max excess, closed beside open loop.
+
+    Args:
+        art: the closed-loop stage's artifact.
+        path: the PNG to write.
+    """
     cases = art.meta.get("cases") or []
     if not cases:
         return None
@@ -107,7 +118,12 @@ def histogram_figure(art, path) -> Path | None:
 
 
 def solve_time_figure(art, path) -> Path | None:
-    """Each re-plan's solve time against its time of flight, one line per case."""
+    """Each re-plan's solve time against its time of flight, one line per case.
+
+    Args:
+        art: the closed-loop stage's artifact.
+        path: the PNG to write.
+    """
     ids = [cid for cid in _case_ids(art) if f"cases/{cid}/solve_times" in art.data]
     if not ids:
         return None
@@ -130,6 +146,13 @@ def solve_time_figure(art, path) -> Path | None:
 
 
 def closed_loop_figures(cfg, art, folder: Path) -> list:
+    """The three closed-loop figures (:data:`FIGURES`) in ``folder``; None for one with no data.
+
+    Args:
+        cfg: the loaded config.
+        art: the closed-loop stage's artifact.
+        folder: the folder the PNGs are written to.
+    """
     folder = Path(folder)
     return [fan_figure(cfg, art, folder / FAN), histogram_figure(art, folder / HISTOGRAMS),
             solve_time_figure(art, folder / SOLVE_TIMES)]

@@ -17,7 +17,14 @@ def _rows(s: dict) -> list[dict]:
 
 
 def section_closed_loop(art, cfg, figs: FigureSet, missing: dict) -> Section:
-    """The Monte Carlo's summary table and its three figures."""
+    """The Monte Carlo's summary table and its three figures.
+
+    Args:
+        art: the closed-loop stage's artifact (None: not run).
+        cfg: the loaded config.
+        figs: the :class:`~hvtfc.report.catalogue.FigureSet` of the page.
+        missing: ``{stage: why}`` of the inputs that are missing.
+    """
     from hvtfc.report.figures_closed_loop import FIGURES, closed_loop_figures
 
     s = Section("closed-loop", "Closed-loop guidance under dispersions (beyond the thesis)")
