@@ -44,6 +44,13 @@ def limit_columns(cfg, number: int, X: np.ndarray, bounds=None, targets=None) ->
     Node 0 is fixed, so path limits start at node 1 (NaN at node 0), as the
     problems impose them. ``bounds`` ({column: (lo, hi)}) and ``targets``
     ({column: value}) are a user problem's additions (see :mod:`hvtfc.thesis.spec`).
+
+    Args:
+        cfg: the loaded config.
+        number: the problem, 1, 2 or 3.
+        X: the node states ``(N, n)`` [ft, ft, rad, rad, ft/s(, rad/s)].
+        bounds: ``{column: (lo, hi)}`` in the column's unit (None: none).
+        targets: ``{column: value}`` in the column's unit (None: none).
     """
     n_nodes = X.shape[0]
     nan = np.full(n_nodes, np.nan)
@@ -89,7 +96,18 @@ def limit_columns(cfg, number: int, X: np.ndarray, bounds=None, targets=None) ->
 
 def solution_table(number: int, times, X, U, elevon, t_max, mach=None,
                    limits: dict[str, np.ndarray] | None = None) -> tuple[list[dict], dict[str, str]]:
-    """Rows (one per node) and units of one solution; see the module docstring for the columns."""
+    """Rows (one per node) and units of one solution; see the module docstring for the columns.
+
+    Args:
+        number: the problem, 1, 2 or 3.
+        times: the node times ``(N,)`` [s].
+        X: the node states ``(N, n)`` [ft, ft, rad, rad, ft/s(, rad/s)].
+        U: the held controls ``(N−1,)`` (elevon [rad] for OCP 1, pitch rate [rad/s] otherwise).
+        elevon: the trim elevon at the nodes ``(N,)`` [rad] (OCP 2 and 3; unused for OCP 1).
+        t_max: the hottest wall temperature at the nodes ``(N,)`` [R].
+        mach: the Mach number at the nodes ``(N,)`` [-] (None: no column).
+        limits: :func:`limit_columns` (None: none).
+    """
     X = np.asarray(X, dtype=float)
     U = np.asarray(U, dtype=float).reshape(-1)
     n_nodes, n = X.shape

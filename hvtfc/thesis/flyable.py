@@ -51,7 +51,13 @@ INACTIVE = -1.0  # value of a switched-off constraint (DPIP convention, as in hv
 
 
 def variant_settings(cfg, number: int, variant: str):
-    """The ``[ocpN.flyable]`` section for the flyable variant, None for the thesis variant."""
+    """The ``[ocpN.flyable]`` section for the flyable variant, None for the thesis variant.
+
+    Args:
+        cfg: the loaded config.
+        number: the problem, 1, 2 or 3.
+        variant: ``"thesis"`` or ``"flyable"``.
+    """
     if variant not in VARIANTS:
         from hvtfc.errors import InputError
 
@@ -84,6 +90,12 @@ class Sampler:
 
     Attributes:
         fractions: each point's time within its interval as a fraction of ``dt`` ``(S,)``.
+
+    Args:
+        dyn: the problem's :class:`~hvtfc.dynamics.Dynamics`.
+        dt: the node spacing [s].
+        between: ``"stages"``, ``"samples"`` or ``"nodes"`` (see the module docstring).
+        samples: S for ``"samples"``: points at ``j dt/S``, ``j = 1 .. S-1``.
     """
 
     def __init__(self, dyn, dt: float, between: str, samples: int):
@@ -108,15 +120,30 @@ class Sampler:
         return self._plain(X, U)[1]
 
     def jacobians(self, X, U):
-        """``(Z, Zx (R, S, n, n), Zu (R, S, n, m))``."""
+        """``(Z, Zx (R, S, n, n), Zu (R, S, n, m))``.
+
+        Args:
+            X: the intervals' start states ``(R, n)`` [ft, ft, rad, rad, ft/s(, rad/s)].
+            U: their held controls ``(R, m)`` [rad or rad/s].
+        """
         return self._jac(X, U)[3:]
 
     def step(self, X, U):
-        """The RK4 step ``x⁺`` (the discrete dynamics; the same numbers as :meth:`Dynamics.rk4_step`)."""
+        """The RK4 step ``x⁺`` (the discrete dynamics; the same numbers as :meth:`Dynamics.rk4_step`).
+
+        Args:
+            X: the intervals' start states ``(R, n)`` [ft, ft, rad, rad, ft/s(, rad/s)].
+            U: their held controls ``(R, m)`` [rad or rad/s].
+        """
         return self._plain(X, U)[0]
 
     def step_jacobians(self, X, U):
-        """``(Fx, Fu)`` of the step."""
+        """``(Fx, Fu)`` of the step.
+
+        Args:
+            X: the intervals' start states ``(R, n)`` [ft, ft, rad, rad, ft/s(, rad/s)].
+            U: their held controls ``(R, m)`` [rad or rad/s].
+        """
         return self._jac(X, U)[1:3]
 
 
@@ -127,6 +154,11 @@ def between_constraint(c, c_jac, sampler: Sampler):
     interval ``k`` and ``c_jac`` its state Jacobian ``(R, p, n)``. The stage
     rows may carry more states than the dynamics (OCP 1's previous elevon);
     the points depend on the first ``n`` only.
+
+    Args:
+        c: the constraint at the points.
+        c_jac: its state Jacobian.
+        sampler: the problem's :class:`Sampler`.
     """
     n = sampler.dyn.n
 
@@ -155,6 +187,12 @@ def at_points(c, c_jac, sampler: Sampler, x0):
     A row the fixed start ``x0`` violates (OCP 3's start is above T_limit) is
     left out of the first interval: the flight cannot meet it before the
     first node, where the thesis's constraints begin.
+
+    Args:
+        c: the node constraint ``c(X (R, n), j (R,)) -> (R, p)``.
+        c_jac: its state Jacobian ``(R, p, n)``.
+        sampler: the problem's :class:`Sampler`.
+        x0: the fixed start state ``(n,)`` [ft, ft, rad, rad, ft/s(, rad/s)].
     """
     x0 = np.asarray(x0, dtype=float)[:sampler.dyn.n]
     late = np.asarray(c(x0[None, :], np.array([0])), dtype=float)[0] > 0.0  # (p,)
@@ -171,7 +209,12 @@ def at_points(c, c_jac, sampler: Sampler, x0):
 
 
 def time_ordered(X, Z) -> np.ndarray:
-    """Node states ``(N, n)`` and between-node points ``(N−1, S, n)`` as one sequence in time order."""
+    """Node states ``(N, n)`` and between-node points ``(N−1, S, n)`` as one sequence in time order.
+
+    Args:
+        X: the node states ``(N, n)``.
+        Z: the between-node points ``(N−1, S, n)``.
+    """
     K, S = Z.shape[0], Z.shape[1]
     seq = np.concatenate([X[:-1, None, :], Z], axis=1).reshape(K * (S + 1), -1)
     return np.vstack([seq, X[-1:]])
@@ -184,6 +227,11 @@ def widened_masks(zones, x_points, S: int) -> tuple[np.ndarray, np.ndarray]:
     A point is in a zone's set when the segment to its predecessor or to its
     successor overlaps the zone's band (so the points on both sides of a band
     edge are constrained).
+
+    Args:
+        zones: the no-fly zones.
+        x_points: the time-ordered points' downrange x ``(N + (N−1) S,)`` [ft] (:func:`time_ordered`).
+        S: the number of between-node points per interval.
     """
     x = np.asarray(x_points, dtype=float)
     lo_seg, hi_seg = np.minimum(x[:-1], x[1:]), np.maximum(x[:-1], x[1:])
@@ -202,7 +250,14 @@ def widened_masks(zones, x_points, S: int) -> tuple[np.ndarray, np.ndarray]:
 
 
 def flyable_masks(cfg, sampler: Sampler, X, U) -> tuple[np.ndarray, np.ndarray]:
-    """The widened zone masks (:func:`widened_masks`) of the trajectory ``X``, ``U`` and its between-node points."""
+    """The widened zone masks (:func:`widened_masks`) of the trajectory ``X``, ``U`` and its between-node points.
+
+    Args:
+        cfg: the loaded config (its zones).
+        sampler: the problem's :class:`Sampler`.
+        X: the node states ``(N, n)`` [ft, ft, rad, rad, ft/s(, rad/s)].
+        U: the held controls ``(N−1, m)`` [rad or rad/s].
+    """
     Z = sampler.states(X[:-1, :sampler.dyn.n], U) if sampler.size else np.zeros((X.shape[0] - 1, 0, X.shape[1]))
     return widened_masks(zones_from_config(cfg), time_ordered(X, Z)[:, IX], sampler.size)
 
@@ -223,6 +278,15 @@ def rate_augmented(f, f_jac, f_point, x0, trim0: float, dt: float, rate_max: flo
     """The augmented step ``x̃⁺ = (f(x, u), u)`` and the rate bound ``±(u − x̃_n)/dt ≤ rate_max``.
 
     ``rate_max`` 0 leaves the bound out (the rows are INACTIVE, −1).
+
+    Args:
+        f: the discrete dynamics ``f(X, U, k)``.
+        f_jac: its Jacobians ``(fx, fu)``.
+        f_point: the one-state dynamics ``f(x, u, k)``.
+        x0: the start state ``(n,)`` [ft, ft, rad, rad, ft/s, rad/s].
+        trim0: the previous elevon at the start (the trim elevon) [rad].
+        dt: the node spacing [s].
+        rate_max: the elevon-rate bound [rad/s] (0: none).
     """
     def fa(X, U, k):
         return np.concatenate([f(X[:, :-1], U, k), U], axis=1)
@@ -256,7 +320,13 @@ def rate_augmented(f, f_jac, f_point, x0, trim0: float, dt: float, rate_max: flo
 
 
 def with_rate_penalty(cost: dict, weight: float, dt: float) -> dict:
-    """The cost terms plus ``w ½ ((u − x̃_n)/dt)² dt`` per stage (unchanged for ``weight`` 0)."""
+    """The cost terms plus ``w ½ ((u − x̃_n)/dt)² dt`` per stage (unchanged for ``weight`` 0).
+
+    Args:
+        cost: the problem's ``stage_cost``, ``stage_cost_grad`` and ``stage_cost_hess``.
+        weight: the rate penalty's weight w [s/rad²] (the cost is unitless).
+        dt: the node spacing [s].
+    """
     if weight == 0.0:
         return cost
     w = weight / dt
@@ -284,7 +354,13 @@ def with_rate_penalty(cost: dict, weight: float, dt: float) -> dict:
 
 
 def elevon_rate_max(U, dt: float, start: float | None = None) -> float:
-    """The largest ``|δe,k − δe,k−1| / Δt`` [rad/s] of held elevon controls (from ``start`` when given)."""
+    """The largest ``|δe,k − δe,k−1| / Δt`` [rad/s] of held elevon controls (from ``start`` when given).
+
+    Args:
+        U: the held elevon controls ``(N−1,)`` or ``(N−1, 1)`` [rad].
+        dt: the node spacing Δt [s].
+        start: the elevon before the first control [rad] (None: none).
+    """
     u = np.asarray(U, dtype=float).reshape(-1)
     if start is not None:
         u = np.concatenate([[start], u])

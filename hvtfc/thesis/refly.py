@@ -35,7 +35,15 @@ NODES_ONLY = "meets its constraints at the nodes only"
 def continuous_checks(cfg, number: int, dyn, fine_states, U, dt: float, rate_bound: float | None) -> dict:
     """The continuous checks of a sampled flight: each excess in its unit (None where the problem has none).
 
-    ``rate_bound``: the elevon-rate bound the solution was solved with [rad/s] (None: none).
+    Args:
+        cfg: the loaded config.
+        number: the problem, 1, 2 or 3.
+        dyn: the :class:`~hvtfc.dynamics.Dynamics` of the re-flight.
+        fine_states: the flight sampled :data:`SAMPLES` times per node interval ``(M, n)``
+            [ft, ft, rad, rad, ft/s(, rad/s)].
+        U: the held controls ``(N−1, 1)`` [rad or rad/s].
+        dt: the node spacing [s].
+        rate_bound: the elevon-rate bound the solution was solved with [rad/s] (None: none).
     """
     F = np.asarray(fine_states, dtype=float)
     out = {"zone_incursion_ft": None, "temperature_excess_R": None}
@@ -69,7 +77,11 @@ def _worst(excess) -> float:
 
 
 def verdict(checks: dict) -> bool:
-    """True when every continuous check is within its tolerance (and the rate within its bound)."""
+    """True when every continuous check is within its tolerance (and the rate within its bound).
+
+    Args:
+        checks: :func:`continuous_checks`.
+    """
     ok = all(checks.get(k) is None or checks[k] <= tol for k, tol in TOLERANCES.items())
     bound = checks.get("elevon_rate_bound_rad_s")
     if bound:
@@ -91,6 +103,10 @@ def refly(cfg, sol: OCPSolution) -> dict:
     (ft, rad, R), the continuous checks (:func:`continuous_checks`, under
     ``checks``) with their verdict (``meets_constraints``) and, for OCP 2, the
     deepest no-fly incursion between nodes.
+
+    Args:
+        cfg: the loaded config.
+        sol: the :class:`~hvtfc.thesis.problems.OCPSolution` to fly.
     """
     from hvtfc.aero import DirectAero
     from hvtfc.physics import atmosphere_from_config, vehicle_from_config

@@ -91,7 +91,12 @@ class ProblemSpec:
 
 
 def configured(spec: ProblemSpec, cfg):
-    """The config with the spec's start, horizon, nodes and settings in the preset's places."""
+    """The config with the spec's start, horizon, nodes and settings in the preset's places.
+
+    Args:
+        spec: the user problem.
+        cfg: the loaded config.
+    """
     sec = getattr(cfg, spec.section)
     changes = dict(spec.settings)
     known = {f.name for f in dataclasses.fields(sec)}
@@ -112,7 +117,15 @@ def configured(spec: ProblemSpec, cfg):
 
 
 def read_guess(source, times: np.ndarray, preset: int) -> np.ndarray:
-    """Initial controls ``(N − 1, 1)`` at the node times ``times (N,)`` from an array or a CSV/HDF5 file."""
+    """Initial controls ``(N − 1, 1)`` at the node times ``times (N,)`` from an array or a CSV/HDF5 file.
+
+    Args:
+        source: the controls ``(N − 1,)``, or a CSV/HDF5 table with a control column
+            (``elevon`` [rad] for OCP 1, ``q_control`` or ``q`` [rad/s] otherwise) and
+            optionally ``t`` [s] (then resampled, held, at the stage starts).
+        times: the problem's node times ``(N,)`` [s].
+        preset: the thesis problem, 1, 2 or 3 (which column is the control).
+    """
     n_ctrl = times.size - 1
     if not isinstance(source, (str, Path)):
         u = np.asarray(source, dtype=float).reshape(-1)
@@ -208,7 +221,16 @@ def _with_additions(spec: ProblemSpec, ocp: OCP) -> OCP:
 
 def build_problem(spec: ProblemSpec, cfg, aero, *, zones=None, hessian: str | None = None,
                   max_iter: int | None = None) -> tuple[OCP, object]:
-    """The spec's problem ready for DPIP, and the config it was built from (start, horizon, settings applied)."""
+    """The spec's problem ready for DPIP, and the config it was built from (start, horizon, settings applied).
+
+    Args:
+        spec: the user problem.
+        cfg: the loaded config.
+        aero: the aero model it is solved with.
+        zones: the no-fly zone masks to impose (None: from the initial guess's flight).
+        hessian: ``"full"``, ``"gauss-newton"`` or None (the config's per problem).
+        max_iter: DPIP's iteration limit (None: the config's).
+    """
     cfg2 = configured(spec, cfg)
     ocp = build_ocp(spec.preset, cfg2, aero, zones=zones, hessian=hessian, max_iter=max_iter)
     ocp = _with_additions(spec, ocp)
@@ -219,7 +241,16 @@ def build_problem(spec: ProblemSpec, cfg, aero, *, zones=None, hessian: str | No
 
 def solve_problem(spec: ProblemSpec, cfg, aero, *, hessian: str | None = None, max_iter: int | None = None,
                   max_outer: int = 6) -> OCPSolution:
-    """Solve the spec's problem with DPIP (OCP 2: re-solved, warm, until its zone node sets settle)."""
+    """Solve the spec's problem with DPIP (OCP 2: re-solved, warm, until its zone node sets settle).
+
+    Args:
+        spec: the user problem.
+        cfg: the loaded config.
+        aero: the aero model it is solved with.
+        hessian: ``"full"``, ``"gauss-newton"`` or None (the config's per problem).
+        max_iter: DPIP's iteration limit (None: the config's).
+        max_outer: the most OCP 2 zone re-solves.
+    """
     t0 = time.perf_counter()
     ocp, cfg2 = build_problem(spec, cfg, aero, hessian=hessian, max_iter=max_iter)
     try:
@@ -261,7 +292,14 @@ def solve_problem(spec: ProblemSpec, cfg, aero, *, hessian: str | None = None, m
 
 
 def spec_table(spec: ProblemSpec, cfg, sol: OCPSolution, aero) -> tuple[list[dict], dict[str, str]]:
-    """The solution as table rows and units (:func:`hvtfc.thesis.export.solution_table`), with the spec's limits."""
+    """The solution as table rows and units (:func:`hvtfc.thesis.export.solution_table`), with the spec's limits.
+
+    Args:
+        spec: the user problem.
+        cfg: the loaded config.
+        sol: its :class:`~hvtfc.thesis.problems.OCPSolution`.
+        aero: the aero model it was solved with (its atmosphere gives Mach).
+    """
     cfg2 = configured(spec, cfg)
     X = sol.result.X
     mach = aero.atmosphere.freestream(X[:, IZ], X[:, IV]).mach
