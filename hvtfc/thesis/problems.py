@@ -420,6 +420,13 @@ def constraint_violations(cfg, number: int, dyn: Dynamics, X: np.ndarray, U: np.
     """Worst violation of each constraint at the nodes after the first, in ft, rad or R (0 when met).
 
     No-fly zones are evaluated on the trajectory's own x positions.
+
+    Args:
+        cfg: the loaded config.
+        number: the problem, 1, 2 or 3.
+        dyn: the :class:`~hvtfc.dynamics.Dynamics` (its aero gives Mach and T_max).
+        X: the node states ``(N, n)`` [ft, ft, rad, rad, ft/s(, rad/s)].
+        U: the held controls ``(N−1, 1)`` (elevon [rad] for OCP 1, pitch rate [rad/s] otherwise).
     """
     out = {}
     if number == 1:
@@ -444,7 +451,15 @@ def constraint_violations(cfg, number: int, dyn: Dynamics, X: np.ndarray, U: np.
 
 
 def ocp_cost(cfg, number: int, times: np.ndarray, X: np.ndarray, U: np.ndarray) -> float:
-    """The problem's cost by docs/model.md §10's quadrature from node states and held controls."""
+    """The problem's cost by docs/model.md §10's quadrature from node states and held controls.
+
+    Args:
+        cfg: the loaded config.
+        number: the problem, 1, 2 or 3.
+        times: the node times ``(N,)`` [s].
+        X: the node states ``(N, n)`` [ft, ft, rad, rad, ft/s(, rad/s)].
+        U: the held controls ``(N−1, 1)`` (elevon [rad] for OCP 1, pitch rate [rad/s] otherwise).
+    """
     s = _section(cfg, number)
     dt = np.diff(times)
     if number == 1:
@@ -478,6 +493,16 @@ def solve_ocp(number: int, cfg, aero, *, hessian: str | None = None, max_iter: i
     the zones its own trajectory passes through). ``variant`` is ``thesis``
     or ``flyable`` (:func:`build_ocp`); the returned states are the model's
     (OCP 1's carried previous elevon is dropped).
+
+    Args:
+        number: the problem, 1, 2 or 3.
+        cfg: the loaded config.
+        aero: the aero model it is solved with (``tfc`` or ``direct``).
+        hessian: ``"full"``, ``"gauss-newton"`` or None (the config's per problem).
+        max_iter: DPIP's iteration limit (None: the config's).
+        max_outer: the most OCP 2 zone re-solves.
+        progress: ``progress(description, fraction)`` callback (None: none).
+        variant: ``"thesis"`` or ``"flyable"``.
     """
     t0 = time.perf_counter()
     nodes = _section(cfg, number).nodes  # DPIP holds about 8 KB per node (Jacobians, Hessians, gains)
