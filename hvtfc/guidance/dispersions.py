@@ -53,7 +53,11 @@ class DispersionSpec:
 
     @classmethod
     def from_config(cls, section) -> DispersionSpec:
-        """From any object with these attribute names (a config section)."""
+        """From any object with these attribute names (a config section).
+
+        Args:
+            section: ``closed_loop.dispersions`` (spreads in their fields' units: [R], [ft], [ft/s], [rad]).
+        """
         return cls(**{f.name: float(getattr(section, f.name)) for f in fields(cls)})
 
 
@@ -76,7 +80,11 @@ class CaseDispersion:
         return {f.name: float(getattr(self, f.name)) for f in fields(self)}
 
     def perturb_start(self, x0: np.ndarray) -> np.ndarray:
-        """The start state (x, z, θ, α, v[, Q]) moved by the initial-state errors."""
+        """The start state (x, z, θ, α, v[, Q]) moved by the initial-state errors.
+
+        Args:
+            x0: the nominal start state ``(5,)`` or ``(6,)`` [ft, ft, rad, rad, ft/s(, rad/s)].
+        """
         x = np.array(x0, dtype=float)
         x[1] += self.altitude_ft
         x[2] += self.gamma_rad + self.alpha_rad
@@ -89,7 +97,12 @@ NOMINAL = CaseDispersion()
 
 
 def case_rng(seed: int, case: int) -> np.random.Generator:
-    """The generator of case ``case``: seeded by the pair, independent of every other case."""
+    """The generator of case ``case``: seeded by the pair, independent of every other case.
+
+    Args:
+        seed: the Monte Carlo's seed, >= 0.
+        case: the case number, >= 0.
+    """
     if case < 0 or seed < 0:
         raise InputError(f"seed and case number must be >= 0, got seed {seed}, case {case}")
     return np.random.default_rng(np.random.SeedSequence([int(seed), int(case)]))
@@ -97,6 +110,11 @@ def case_rng(seed: int, case: int) -> np.random.Generator:
 
 def draw(spec: DispersionSpec, seed: int, case: int) -> CaseDispersion:
     """Case ``case``'s dispersions.
+
+    Args:
+        spec: the means and 1-σ spreads.
+        seed: the Monte Carlo's seed, >= 0.
+        case: the case number, >= 0.
 
     Raises:
         InputError: a negative spread, or a density scale that is not positive.
