@@ -36,7 +36,13 @@ def _single_threaded_env() -> None:
 
 
 def run_case(func: Callable, payload, case: int) -> dict:
-    """``func(payload, case)``, or ``{"case", "error"}`` when it raises (the worker's task)."""
+    """``func(payload, case)``, or ``{"case", "error"}`` when it raises (the worker's task).
+
+    Args:
+        func: the case function, an importable module-level function.
+        payload: what every case shares (scattered to the workers once).
+        case: the case number.
+    """
     _single_threaded_env()
     try:
         return func(payload, case)
@@ -48,6 +54,10 @@ def run_case(func: Callable, payload, case: int) -> dict:
 
 def connect(scheduler: str | None = None, workers: int | None = None):
     """A ``(client, cluster)`` pair: the embedded cluster (``cluster`` set) or the one at ``scheduler``.
+
+    Args:
+        scheduler: ``tcp://HOST:PORT`` of an existing cluster (None: start an embedded LocalCluster).
+        workers: worker processes of the embedded cluster (None: one per core).
 
     Raises:
         InputError: ``scheduler`` is not a ``tcp://HOST:PORT`` address, or nothing answers there

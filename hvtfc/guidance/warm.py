@@ -40,6 +40,12 @@ class Plan:
 
     @classmethod
     def from_result(cls, res, start: int = 0) -> Plan:
+        """The plan a DPIP solve returned.
+
+        Args:
+            res: the :class:`~hvtfc.ocp.dpip.result.Result` of the solve.
+            start: the full-horizon index of its first node.
+        """
         return cls(start, np.asarray(res.X), np.asarray(res.U), np.asarray(res.s), np.asarray(res.y),
                    float(res.mu))
 
@@ -53,7 +59,14 @@ class Plan:
 
 
 def warm_solve(problem, options, guess: Plan, barrier_floor: float = 0.0):
-    """Solve ``problem`` warm-started from ``guess`` (already shifted to the problem's first node)."""
+    """Solve ``problem`` warm-started from ``guess`` (already shifted to the problem's first node).
+
+    Args:
+        problem: the re-plan's :class:`~hvtfc.ocp.problem.Problem`.
+        options: its DPIP :class:`~hvtfc.ocp.dpip.options.Options`.
+        guess: the previous plan, shifted (:meth:`Plan.shifted`).
+        barrier_floor: the smallest barrier μ the solve starts from [-].
+    """
     mu = max(guess.mu, barrier_floor, options.kkt_tol)
     warm_cls = getattr(dpip, "WarmStart", None)
     if warm_cls is not None:  # DPIP's own warm start
