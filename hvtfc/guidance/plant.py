@@ -40,7 +40,12 @@ from hvtfc.kernels.panel import panel_one, trim_one
 
 
 class DispersedDirect(DirectAero):
-    """The panel model in the case's atmosphere, with the case's force and moment factors."""
+    """The panel model in the case's atmosphere, with the case's force and moment factors.
+
+    Args:
+        base: the undispersed panel model (its vehicle, atmosphere and γ).
+        d: the case's dispersions (density scale [-], temperature offset [R], force factors [-]).
+    """
 
     name = "direct"
 
@@ -138,7 +143,12 @@ class Plant:
         return 5 if self.model == "zero-moment" else 6
 
     def rates(self, s, u: float) -> tuple[list[float], float, float]:
-        """(ẋ, Mach, T_max) at state ``s`` with control ``u`` (Q or δe)."""
+        """(ẋ, Mach, T_max) at state ``s`` with control ``u`` (Q or δe).
+
+        Args:
+            s: the state ``(n,)`` [ft, ft, rad, rad, ft/s(, rad/s)].
+            u: the control: pitch rate Q [rad/s] (zero-moment) or elevon δe [rad] (full-state).
+        """
         _, z, theta, alpha, v = s[0], s[1], s[2], s[3], s[4]
         gam = theta - alpha
         cg, sg = math.cos(gam), math.sin(gam)
@@ -179,7 +189,14 @@ class Plant:
     def fly_interval(self, s, t0: float, t1: float, u_plan: float, alpha0: float, alpha1: float):
         """Fly from ``t0`` to ``t1`` holding the plan's control; returns the states and times after each step.
 
-        ``alpha0``, ``alpha1``: the plan's α at both ends (the full-state feedback's reference).
+        Args:
+            s: the state at ``t0`` ``(n,)`` [ft, ft, rad, rad, ft/s(, rad/s)].
+            t0: the interval's start [s].
+            t1: its end [s].
+            u_plan: the plan's control held over it: Q [rad/s] (zero-moment plan) or the
+                (trim) elevon [rad] (full-state plant).
+            alpha0: the plan's α at ``t0`` [rad] (the full-state feedback's reference).
+            alpha1: the plan's α at ``t1`` [rad].
         """
         steps = max(1, math.ceil((t1 - t0) / self.dt - 1e-9))
         h = (t1 - t0) / steps
@@ -217,7 +234,12 @@ class Plant:
 
     def temperatures(self, states: np.ndarray, check_from: float | None = None) -> np.ndarray:
         """T_max [R] of the (trimmed) truth vehicle at each state; with ``check_from`` (the time
-        of the last state) the last state's domain is checked too."""
+        of the last state) the last state's domain is checked too.
+
+        Args:
+            states: the states ``(M, n)`` [ft, ft, rad, rad, ft/s(, rad/s)].
+            check_from: the last state's time [s] (None: no domain check).
+        """
         out = np.empty(len(states))
         for i, s in enumerate(states):
             _, _, _, out[i], mach = self.aero.point_trimmed(s[1], s[4], s[3])
