@@ -115,10 +115,10 @@ def fly_closed_loop(planner, plant, x0, nominal: Plan, replan_nodes: int,
     Args:
         planner: the problem builder (see the module docstring).
         plant: the truth (:class:`~hvtfc.guidance.plant.Plant`).
-        x0: the plant's start state (dispersed).
+        x0: the plant's start state (dispersed) ``(n,)`` [ft, ft, rad, rad, ft/s(, rad/s)].
         nominal: the open-loop plan over the whole horizon (the first warm start).
         replan_nodes: node intervals between re-plans (≥ 1).
-        barrier_floor: smallest barrier a warm start begins with.
+        barrier_floor: smallest barrier μ a warm start begins with [-].
 
     The flight ends early (``Flight.error``) when the plant leaves its domain.
     """
@@ -137,7 +137,16 @@ def fly_closed_loop(planner, plant, x0, nominal: Plan, replan_nodes: int,
 
 
 def fly_open_loop(planner, plant, x0, nominal: Plan) -> Flight:
-    """Fly ``plant`` from ``x0`` with the nominal plan's controls, never re-planning."""
+    """Fly ``plant`` from ``x0`` with the nominal plan's controls, never re-planning.
+
+    Args:
+        planner: the problem builder (see the module docstring; its ``times`` and ``references``).
+        plant: the truth (:class:`~hvtfc.guidance.plant.Plant`).
+        x0: the plant's start state (dispersed) ``(n,)`` [ft, ft, rad, rad, ft/s(, rad/s)].
+        nominal: the open-loop plan over the whole horizon.
+
+    The flight ends early (``Flight.error``) when the plant leaves its domain.
+    """
     n_nodes = len(planner.times)
     fl = _start_flight(plant, x0, n_nodes, nominal.U.shape[1])
     try:
