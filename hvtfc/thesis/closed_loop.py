@@ -43,14 +43,26 @@ from hvtfc.thesis.zones import deepest_incursion, zone_masks
 
 
 def targets(number: int, cfg, nominal: Plan) -> dict[str, float]:
-    """The terminal targets: α_ref for OCP 1, the nominal plan's final z [ft] and v [ft/s] for OCP 2, 3."""
+    """The terminal targets: α_ref for OCP 1, the nominal plan's final z [ft] and v [ft/s] for OCP 2, 3.
+
+    Args:
+        number: the problem, 1, 2 or 3.
+        cfg: the loaded config (OCP 1's α_ref [rad]).
+        nominal: the nominal open-loop plan.
+    """
     if number == 1:
         return {"alpha_rad": float(cfg.ocp1.alpha_ref)}
     return {"altitude_ft": float(nominal.X[-1, IZ]), "velocity_fps": float(nominal.X[-1, IV])}
 
 
 def terminal_errors(number: int, tgt: dict, x) -> dict[str, float]:
-    """Signed terminal errors of the final state ``x`` against the targets."""
+    """Signed terminal errors of the final state ``x`` against the targets.
+
+    Args:
+        number: the problem, 1, 2 or 3.
+        tgt: :func:`targets` (``alpha_rad`` [rad], or ``altitude_ft`` [ft] and ``velocity_fps`` [ft/s]).
+        x: the final state ``(n,)`` [ft, ft, rad, rad, ft/s(, rad/s)].
+    """
     if number == 1:
         return {"alpha_rad": float(x[IALPHA] - tgt["alpha_rad"])}
     return {"altitude_ft": float(x[IZ] - tgt["altitude_ft"]),
@@ -97,7 +109,13 @@ class Payload:
 
 
 class OCPPlanner:
-    """The planner of :mod:`hvtfc.guidance.receding` for OCP ``number`` (shrinking horizon)."""
+    """The planner of :mod:`hvtfc.guidance.receding` for OCP ``number`` (shrinking horizon).
+
+    Args:
+        payload: the Monte Carlo's :class:`Payload` (config, OCP number, surrogate, zones).
+        plant_model: the truth plant's model, ``"zero-moment"`` or ``"full-state"`` (a full-state
+            plant of OCP 2 or 3 flies the plan's trim elevon).
+    """
 
     def __init__(self, payload: Payload, plant_model: str):
         cfg, self.number = payload.cfg, payload.number
@@ -119,7 +137,13 @@ class OCPPlanner:
         return dataclasses.replace(cfg, simulation=sim, **{f"ocp{self.number}": sec})
 
     def problem(self, x0, start: int, guess: Plan):
-        """OCP ``number`` over nodes ``start .. N − 1`` from ``x0`` (zones from ``guess``'s x)."""
+        """OCP ``number`` over nodes ``start .. N − 1`` from ``x0`` (zones from ``guess``'s x).
+
+        Args:
+            x0: the plant's current state ``(n,)`` [ft, ft, rad, rad, ft/s(, rad/s)].
+            start: the full-horizon index of the re-plan's first node.
+            guess: the previous plan shifted to ``start``.
+        """
         cfg = self._config_from(x0, start)
         zones = zone_masks(self.cfg, guess.X[:, IX]) if self.number == 2 else None
         ocp = build_ocp(self.number, cfg, self.aero, zones=zones)
@@ -136,7 +160,11 @@ class OCPPlanner:
         return problem, opts
 
     def references(self, plan: Plan):
-        """Per interval the control the plant flies, and the plan's α at the nodes."""
+        """Per interval the control the plant flies, and the plan's α at the nodes.
+
+        Args:
+            plan: the plan (its controls: elevon [rad] for OCP 1, pitch rate [rad/s] otherwise).
+        """
         alpha = plan.X[:, IALPHA]
         if not self.elevon_plant:
             return plan.U[:, 0], alpha
@@ -145,7 +173,12 @@ class OCPPlanner:
 
 
 def plant_for(payload: Payload, d) -> Plant:
-    """The truth plant of a case with dispersions ``d``."""
+    """The truth plant of a case with dispersions ``d``.
+
+    Args:
+        payload: the Monte Carlo's :class:`Payload`.
+        d: the case's :class:`~hvtfc.guidance.dispersions.CaseDispersion`.
+    """
     cfg = payload.cfg
     c = cfg.closed_loop
     model = "full-state" if payload.number == 1 else c.plant
@@ -194,7 +227,12 @@ def _success(payload: Payload, f: dict, replans_ok: bool) -> bool:
 
 
 def fly_case(payload: Payload, case: int) -> dict:
-    """Case ``case`` flown closed loop and open loop under the same dispersions (the Monte Carlo task)."""
+    """Case ``case`` flown closed loop and open loop under the same dispersions (the Monte Carlo task).
+
+    Args:
+        payload: the Monte Carlo's :class:`Payload`.
+        case: the case number (its dispersions are drawn from ``(closed_loop.seed, case)``).
+    """
     cfg = payload.cfg
     c = cfg.closed_loop
     d = draw(DispersionSpec.from_config(c.dispersions), c.seed, case)
@@ -221,7 +259,13 @@ def fly_case(payload: Payload, case: int) -> dict:
 
 
 def nominal_plan(number: int, cfg, aero) -> tuple[Plan, np.ndarray | None]:
-    """The open-loop solution (the first warm start and the targets' source) and OCP 2's zone masks."""
+    """The open-loop solution (the first warm start and the targets' source) and OCP 2's zone masks.
+
+    Args:
+        number: the problem, 1, 2 or 3.
+        cfg: the loaded config.
+        aero: the guidance's aero model (the TFC surrogate).
+    """
     from hvtfc.thesis.problems import solve_ocp
 
     sol = solve_ocp(number, cfg, aero)
