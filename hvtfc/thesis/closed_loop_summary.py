@@ -26,7 +26,12 @@ def _worst(values) -> float | None:
 
 
 def flight_stats(results: list[dict], kind: str) -> dict:
-    """Terminal-error statistics (of |error|) and worst margins of the ``closed`` or ``open`` flights."""
+    """Terminal-error statistics (of |error|) and worst margins of the ``closed`` or ``open`` flights.
+
+    Args:
+        results: the cases' :func:`~hvtfc.thesis.closed_loop.fly_case` results.
+        kind: ``"closed"`` or ``"open"``.
+    """
     flights = [r[kind] for r in results if kind in r]
     names = sorted({k for f in flights if f.get("terminal_errors") for k in f["terminal_errors"]})
     errors = {n: _stats([(f.get("terminal_errors") or {}).get(n) for f in flights]) for n in names}
@@ -39,7 +44,11 @@ def flight_stats(results: list[dict], kind: str) -> dict:
 
 
 def replan_times(results: list[dict]) -> dict:
-    """p50, p95 and max [s] of every re-plan's solve time over all cases."""
+    """p50, p95 and max [s] of every re-plan's solve time over all cases.
+
+    Args:
+        results: the cases' :func:`~hvtfc.thesis.closed_loop.fly_case` results (``solve_times`` [s]).
+    """
     t = np.concatenate([np.asarray(r["solve_times"], dtype=float) for r in results if "solve_times" in r]
                        or [np.zeros(0)])
     if t.size == 0:
@@ -49,7 +58,12 @@ def replan_times(results: list[dict]) -> dict:
 
 
 def per_case(r: dict, seed: int) -> dict:
-    """The case's line: seed, success, final state (closed loop) and error."""
+    """The case's line: seed, success, final state (closed loop) and error.
+
+    Args:
+        r: the case's :func:`~hvtfc.thesis.closed_loop.fly_case` result.
+        seed: the Monte Carlo's seed (the case's seed is ``[seed, case]``).
+    """
     closed = r.get("closed") or {}
     final = closed.get("final_state")
     return {"case": int(r["case"]), "seed": [int(seed), int(r["case"])], "success": bool(r.get("success", False)),
@@ -58,7 +72,13 @@ def per_case(r: dict, seed: int) -> dict:
 
 
 def summary(number: int, results: list[dict], seed: int) -> dict:
-    """The whole run's statistics (JSON-ready: floats, ints, None, lists, dicts)."""
+    """The whole run's statistics (JSON-ready: floats, ints, None, lists, dicts).
+
+    Args:
+        number: the problem, 1, 2 or 3.
+        results: the cases' :func:`~hvtfc.thesis.closed_loop.fly_case` results, in case order.
+        seed: the Monte Carlo's seed.
+    """
     n = len(results)
     ok = sum(bool(r.get("success")) for r in results)
     return {
