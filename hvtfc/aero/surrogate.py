@@ -188,7 +188,7 @@ class FourInputTFCAero(AeroModel):
         vehicle: the :class:`~hvtfc.physics.vehicle.Vehicle`.
         atmosphere: the :class:`~hvtfc.physics.atmosphere.Atmosphere` (freestream, valid altitudes).
         four: TFC of lift, drag, moment over (z [ft], v [ft/s], α [rad], δe [rad]).
-        temperature: the :class:`MachTFCAero` whose temperature fits give T_max.
+        temperature: the :class:`MachTFCAero` whose temperature fits give T_max [R].
     """
 
     name = "tfc4"

@@ -193,7 +193,13 @@ class Dynamics:
         return self.outputs_from(x2, u2, ev.aero)
 
     def outputs_from(self, x, u, aero: AeroResult) -> dict[str, np.ndarray]:
-        """The recorded quantities from ``aero``, the aero result already computed at states ``x``, controls ``u``."""
+        """The recorded quantities from ``aero``, the aero result already computed at states ``x``, controls ``u``.
+
+        Args:
+            x: states ``(B, n)`` [ft, ft, rad, rad, ft/s(, rad/s)].
+            u: controls ``(B, m)`` [rad or rad/s].
+            aero: the aero result at those rows.
+        """
         return {
             "elevon": np.asarray(self._elevon(x, u, aero), dtype=float).reshape(-1),
             "t_max": np.asarray(aero["t_max"], dtype=float).reshape(-1),
@@ -247,6 +253,10 @@ class Dynamics:
 
         The single-point twin of :meth:`violations` (float arithmetic, no
         reasons); True when the model has no limits.
+
+        Args:
+            x: one state ``(n,)`` [ft, ft, rad, rad, ft/s(, rad/s)].
+            u: its control ``(m,)`` [rad or rad/s].
         """
         lim = self.limits
         if lim is None:
@@ -266,7 +276,12 @@ class Dynamics:
         return True
 
     def check(self, x, u) -> None:
-        """Raise DomainError naming the first row of states ``x``, controls ``u`` outside :attr:`limits`."""
+        """Raise DomainError naming the first row of states ``x``, controls ``u`` outside :attr:`limits`.
+
+        Args:
+            x: states ``(B, n)`` [ft, ft, rad, rad, ft/s(, rad/s)].
+            u: controls ``(B, m)`` [rad or rad/s].
+        """
         bad, reasons = self.violations(x, u)
         if bad.any():
             raise DomainError(f"{self.name} model: {reasons[0]}")
@@ -336,6 +351,10 @@ class Dynamics:
 
         Returns (ẋ as a list, (δe [rad], T_max [R], Mach)); raises what the
         aero model raises (InputError when the model has no kernel).
+
+        Args:
+            x: one state ``(n,)`` [ft, ft, rad, rad, ft/s(, rad/s)].
+            u: its control, elevon [rad] (full-state) or pitch rate [rad/s] (zero-moment).
         """
         rates = self.point_rates()
         if rates is None:

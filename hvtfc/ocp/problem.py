@@ -268,18 +268,11 @@ def check_problem(problem: Problem, U: ArrayLike) -> None:
     """Call each of ``problem``'s functions once at ``x0`` and check what it returns.
 
     The stage functions get two rows (nodes 0 and 1, both at ``x0`` with the
-    first controls), the terminal ones ``x0``. A function that returns the
+    first controls ``U`` ``(N - 1, m)``), the terminal ones ``x0``. A function that returns the
     wrong shape (or the wrong number of arrays) raises a one-line
     :class:`~hvtfc.errors.InputError` naming it and what it must return, before
     the solver reshapes anything. Exceptions the functions raise themselves
     pass through.
-
-    Parameters
-    ----------
-    problem:
-        The problem to check.
-    U:
-        The initial controls, shape ``(N - 1, m)``.
     """
     U = np.asarray(U, dtype=float)
     n, m = problem.n, U.shape[1]
@@ -337,19 +330,8 @@ def infeasibility(problem: Problem, c: ArrayLike, h: ArrayLike, hf: ArrayLike,
 
     ``c (K, p)``, ``h (K, q)`` and ``hf (r,)`` are the inequality, stage-equality and
     terminal-equality values at the returned point; an inequality counts as
-    violated above ``ineq_tol``, an equality when ``|h| > eq_tol``. Y is in the
-    constraint's own (possibly scaled) unit, as the problem returns it.
-
-    Parameters
-    ----------
-    problem:
-        The problem (its constraint names label the violation).
-    c, h, hf:
-        The constraint values, shapes ``(K, p)``, ``(K, q)`` and ``(r,)``.
-    ineq_tol:
-        The largest inequality value that is not a violation, in the constraint's unit.
-    eq_tol:
-        The largest ``|h|`` that is not a violation, in the constraint's unit.
+    violated above ``ineq_tol``, an equality when ``|h|`` is above ``eq_tol`` (both in the
+    constraint's own, possibly scaled, unit); ``problem``'s names label X, Y is in that unit.
     """
     worst: tuple[float, str] | None = None
     c, h, hf = (np.asarray(a, dtype=float) for a in (c, h, hf))

@@ -387,7 +387,7 @@ def _inverse_nu(nu: np.ndarray, gamma: float) -> np.ndarray:
 
 
 def isentropic_t_ratio(mach, gamma: float = 1.4) -> np.ndarray:
-    """Stagnation-to-static temperature ratio B(M) = 1 + (γ-1)/2 M² at ``mach``, ``gamma`` = γ."""
+    """Stagnation-to-static temperature ratio B(M) = 1 + (γ-1)/2 M² at ``mach`` [-], ``gamma`` = γ [-]."""
     return 1.0 + (gamma - 1.0) / 2.0 * np.asarray(mach, dtype=float) ** 2
 
 

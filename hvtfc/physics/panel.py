@@ -86,7 +86,7 @@ def body_panels(vehicle: Vehicle, mach, alpha, p_inf, t_inf, gamma: float = 1.4)
 
     Args:
         vehicle: the :class:`~hvtfc.physics.vehicle.Vehicle`.
-        mach: freestream Mach number (> 1).
+        mach: freestream Mach number [-], > 1.
         alpha: angle of attack [rad].
         p_inf: freestream pressure [psf].
         t_inf: freestream temperature [R].
@@ -167,12 +167,12 @@ def panel_method(vehicle: Vehicle, mach, alpha, elevon, p_inf, t_inf, gamma: flo
 
     Args:
         vehicle: geometry and mass.
-        mach: freestream Mach number (> 1).
+        mach: freestream Mach number [-], > 1.
         alpha: angle of attack [rad].
         elevon: elevon deflection, positive trailing-edge down [rad].
         p_inf: freestream pressure [psf].
         t_inf: freestream temperature [R].
-        gamma: ratio of specific heats.
+        gamma: ratio of specific heats [-].
 
     Raises:
         InputError: non-finite values or shapes that do not broadcast.

@@ -61,7 +61,7 @@ def trim(
 
     Args:
         vehicle: geometry and mass.
-        mach: freestream Mach number (> 1).
+        mach: freestream Mach number [-], > 1.
         alpha: angle of attack [rad].
         p_inf: freestream pressure [psf] (the trim deflection does not depend on it).
         t_inf: freestream temperature [R].

@@ -59,7 +59,7 @@ def build_sections(cfg, data: ReportInputs, missing: dict, figs: FigureSet, prog
         missing: ``{stage: why}`` of the inputs that are missing.
         figs: the :class:`~hvtfc.report.catalogue.FigureSet` of the page.
         progress: ``progress(description, fraction)`` callback.
-        t0: start time (perf_counter) for the timings.
+        t0: start time [s] (``time.perf_counter()``) for the timings.
     """
     comp, sim, ocp, car, closed = (data.inputs.get(k) for k in SOURCES)
     progress("Tables 2.2, 2.3 and Figures 2.6–2.9", 0.05)

@@ -12,12 +12,21 @@ import numpy as np
 
 
 def isnum(v) -> bool:
-    """Whether ``v`` is a real number (not a bool)."""
+    """Whether ``v`` is a real number (not a bool).
+
+    Args:
+        v: the object to test; a number may be in any unit [any].
+    """
     return isinstance(v, (int, float, np.integer, np.floating)) and not isinstance(v, bool)
 
 
 def num(v, sig: int = 4) -> str:
-    """The number ``v`` to ``sig`` significant digits, with a compact exponent when needed."""
+    """The number ``v`` to ``sig`` significant digits, with a compact exponent when needed.
+
+    Args:
+        v: the value [the caller's unit; the text keeps it].
+        sig: the significant digits.
+    """
     v = float(v)
     if math.isnan(v):
         return "—"
@@ -35,7 +44,12 @@ def num(v, sig: int = 4) -> str:
 
 
 def fmt_value(v, spec) -> str:
-    """A cell's text for the value ``v``: ``spec`` is ``"num"``, a format spec (``".2f"``) or a function."""
+    """A cell's text for the value ``v``: ``spec`` is ``"num"``, a format spec (``".2f"``) or a function.
+
+    Args:
+        v: the cell's value [the caller's unit] (None: a dash).
+        spec: ``"num"``, a format spec or a function of the value.
+    """
     if v is None:
         return "—"
     if isinstance(v, (bool, np.bool_)):
@@ -54,7 +68,13 @@ def fmt_value(v, spec) -> str:
 
 
 def signed(v, digits: int, unit: str) -> str:
-    """``v`` with its sign, ``digits`` decimals and the suffix ``unit`` (0 without a sign)."""
+    """``v`` with its sign, ``digits`` decimals and the suffix ``unit`` (0 without a sign).
+
+    Args:
+        v: the value [``unit``].
+        digits: the decimals.
+        unit: the suffix (the value's unit, ``""`` for none).
+    """
     if v is None or not math.isfinite(float(v)):
         return "—"
     v = float(v)
@@ -79,7 +99,11 @@ def psf(v) -> str:
 
 
 def ratio(v) -> str:
-    """The ratio ``v`` to three significant digits with a ×, or a dash when missing."""
+    """The ratio ``v`` to three significant digits with a ×, or a dash when missing.
+
+    Args:
+        v: the ratio [-] (None or NaN: a dash).
+    """
     return "—" if v is None or not math.isfinite(float(v)) else f"{num(v, 3)}×"
 
 
@@ -96,7 +120,11 @@ def seconds(v) -> str:
 
 
 def finite(v):
-    """``v`` as a finite float, or None (JSON meta carries None and NaN for missing values)."""
+    """``v`` as a finite float, or None (JSON meta carries None and NaN for missing values).
+
+    Args:
+        v: the value [the caller's unit], a number, None or anything else (then None).
+    """
     if v is None or isinstance(v, (str, bool)):
         return None
     try:
@@ -153,7 +181,12 @@ def count_diff(v) -> str:
 
 
 def safe(fn, v) -> bool:
-    """``bool(fn(v))``, False when ``fn`` cannot take ``v``."""
+    """``bool(fn(v))``, False when ``fn`` cannot take ``v``.
+
+    Args:
+        fn: the cell flag (:func:`worse_than_thesis`, ...).
+        v: the cell's value [the caller's unit].
+    """
     try:
         return bool(fn(v))
     except (TypeError, ValueError):

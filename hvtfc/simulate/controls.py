@@ -45,7 +45,7 @@ class Control:
     def one(self, t: float, x, t_hold: float | None = None) -> float | None:
         """The control at time ``t`` [s] and one state ``x`` (a sequence of floats) as a float.
 
-        ``t_hold`` selects a held history's interval, as in ``__call__``. None when the law does not give exactly one value there; the caller
+        ``t_hold`` [s] selects a held history's interval, as in ``__call__``. None when the law does not give exactly one value there; the caller
         then takes the array path, which says what is wrong.
         """
         u = np.asarray(self(t, np.asarray(x, dtype=float)[None, :], t_hold=t_hold), dtype=float)

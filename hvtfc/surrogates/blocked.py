@@ -198,7 +198,7 @@ def evaluate_blocked(xi: np.ndarray, basis: tuple[int, ...], lower: np.ndarray, 
         xi: weights ``(n_out, N_1, …, N_d)``.
         basis: N_j per input.
         lower, scale: each input's domain start and 2 / width (z = (x − a)·scale − 1).
-        x: d flat arrays of one length.
+        x: d flat arrays of one length ``(P,)``, in each input's unit.
         order: 0, 1 or 2.
 
     Returns ``(values,)``, ``(values, gradient)`` or ``(values, gradient, Hessian)``

@@ -143,7 +143,7 @@ def legendre(z, n: int) -> np.ndarray:
 
 
 def legendre_derivatives(z, n: int, order: int = 2) -> tuple[np.ndarray, ...]:
-    """Values and z-derivatives of the first ``n`` polynomials P_0 … P_{n−1} at ``z`` (any shape).
+    """Values and z-derivatives of the first ``n`` polynomials P_0 … P_{n−1} at ``z`` [-] (any shape).
 
     Returns a tuple ``(P, dP/dz, d²P/dz²)`` truncated to ``order + 1`` entries,
     each of shape ``z.shape + (n,)``.

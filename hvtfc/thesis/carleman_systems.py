@@ -179,8 +179,8 @@ def exact_lifted_derivative(x: ArrayLike, u: ArrayLike, order: int, epsilon: flo
     """``d(x^j)/dt = j x^(j-1) (x + eps x^2 + u)`` for ``j = 1..order``; shape ``(R, order)``.
 
     Args:
-        x: states.
-        u: controls.
+        x: states ``(R,)`` [-] (the scalar test system is unitless).
+        u: controls ``(R,)`` [-].
         order: truncation order.
         epsilon: the nonlinearity ε.
     """

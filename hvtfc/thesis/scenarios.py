@@ -166,7 +166,7 @@ def run_model(
         aero: the :class:`~hvtfc.aero.AeroModel`.
         control: the control law (see :func:`hvtfc.simulate.simulate`).
         tf: final time [s].
-        x0: start state (default: the config's).
+        x0: start state ``(n,)`` [ft, ft, rad, rad, ft/s(, rad/s)] (default: the config's).
         integrator: ``rk4`` or an adaptive stepper (``RK45``, ``DOP853``, ``RK23``).
         progress: optional ``progress(description, fraction)`` callback.
         label: a short description stored in the result.

@@ -79,7 +79,7 @@ def stationarity(d: Derivatives, Q: Quad) -> float:
 
     Args:
         d: the derivative bundle at the current trajectory.
-        Q: the cost partials (:func:`augment`'s result).
+        Q: the cost partials (:func:`augment`'s :class:`Quad`: ``qx (N-1, n)``, ``qu (N-1, m)``, ...).
     """
     lam = Q.Vx
     worst = 0.0
@@ -212,7 +212,7 @@ def backward(d: Derivatives, Q: Quad, s: Array, y: Array, c: Array, mu: float, r
 
     Args:
         d: the derivative bundle at the current trajectory.
-        Q: the cost partials (:func:`augment`'s result).
+        Q: the cost partials (:func:`augment`'s :class:`Quad`: ``qx (N-1, n)``, ``qu (N-1, m)``, ...).
         s: inequality duals ``(N-1, p)``.
         y: slacks (infeasible variant) or ``-c``.
         c: inequality values ``(N-1, p)``.
@@ -245,7 +245,7 @@ def regularised_backward(d: Derivatives, Q: Quad, pt: Point, mu: float, reg: flo
 
     Args:
         d: the derivative bundle at the current trajectory.
-        Q: the cost partials (:func:`augment`'s result).
+        Q: the cost partials (:func:`augment`'s :class:`Quad`: ``qx (N-1, n)``, ``qu (N-1, m)``, ...).
         pt: the current primal-dual point.
         mu: barrier parameter.
         reg: the starting regularisation.
@@ -269,7 +269,7 @@ def next_regularisation(reg: float, alpha: float | None, opts: Options) -> float
 
     Args:
         reg: the current regularisation.
-        alpha: the accepted step (None: the line search failed).
+        alpha: the accepted step length [-], in (0, 1] (None: the line search failed).
         opts: the solver :class:`~hvtfc.ocp.dpip.options.Options`.
     """
     if alpha is None:

@@ -179,7 +179,7 @@ class Evaluator:
         return v
 
     def terminal_cost(self, x: Array) -> float:
-        """The terminal cost at the last state ``x`` (0 without one)."""
+        """The terminal cost at the last state ``x`` ``(n,)`` (0 without one)."""
         return 0.0 if self.pb.terminal_cost is None else float(self.pb.terminal_cost(x))
 
     def ineq(self, X: Array, U: Array) -> Array:
@@ -211,7 +211,7 @@ class Evaluator:
         return v
 
     def terminal_eq(self, x: Array) -> Array:
-        """The terminal equalities at the last state ``x`` (empty without them)."""
+        """The terminal equalities ``(r,)`` at the last state ``x`` ``(n,)`` (empty without them)."""
         if self.r == 0:
             return np.zeros(0)
         return np.atleast_1d(np.asarray(self.pb.terminal_eq(x), dtype=float))
