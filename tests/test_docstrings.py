@@ -10,9 +10,12 @@ and typer command callbacks (their options are documented by ``help=`` and
 rendered in the CLI reference) are exempt. A function with parameters and no
 docstring fails.
 
-The test also checks that every public function and class has a summary line.
-Known gaps are listed in ``tests/docstrings_todo.txt``: a new gap fails, and so
-does a listed one that has been fixed (delete its line), so the list only shrinks.
+The test also checks that every public function and class has a summary line,
+and that a parameter with a physical meaning (its name is one of
+:data:`PHYSICAL`: altitude, velocity, angles, Mach, times, states, controls,
+...) gives its unit in brackets (``[ft]``, ``[rad/s]``, ``[-]`` for a
+dimensionless one) or its array shape (``(N, n)``, ``(S,)``) in its
+description. There is no exemption list: every public callable passes.
 """
 
 from __future__ import annotations
@@ -22,18 +25,22 @@ import importlib
 import inspect
 import pkgutil
 import re
-from pathlib import Path
 
 import hvtfc
 
 _SKIP_PARAMS = {"self", "cls"}
-_TODO_FILE = Path(__file__).with_name("docstrings_todo.txt")
-#: ``{"params" | "summary": {qualified name}}``: known gaps, each an xfail that must still fail
-TODO: dict[str, set[str]] = {"params": set(), "summary": set()}
-for _line in _TODO_FILE.read_text().splitlines():
-    if _line.strip() and not _line.startswith("#"):
-        _kind, _name = _line.split()
-        TODO[_kind].add(_name)
+#: parameter names that always carry a physical quantity (or an array of them) in hvtfc
+PHYSICAL = frozenset({
+    "z", "altitude_ft", "v", "velocity_fps", "alpha", "alpha0", "alpha1", "alpha_range", "elevon", "theta",
+    "gamma", "q", "Q", "mach", "dt", "tf", "t", "t0", "t1", "t_hold", "times", "t_max", "t_sl", "p_sl",
+    "temperature", "pressure", "p_inf", "t_inf", "lift", "drag", "iyy", "x0", "x", "u", "X", "U", "U0",
+    "states", "fine_states",
+})
+#: a unit in brackets: ``[ft]``, ``[rad/s]``, ``[-]``, ``[ft, ft, rad, rad, ft/s]``
+_UNIT = re.compile(r"\[[^\]\s][^\]]*\]")
+#: an array shape: ``(N, n)``, ``(S,)``, ``(N − 1, 1)``, ``(∏N, n_outputs)``, ``(R, ...)``
+_DIM = r"[\w+\-−*∏. ]{1,16}"
+_SHAPE = re.compile(rf"\((?:{_DIM},\s*)+(?:{_DIM})?\)")
 
 
 def _public_modules() -> list[str]:
@@ -139,23 +146,62 @@ def _summary_gap(qualname, obj) -> str | None:
     return None if (inspect.getdoc(obj) or "").strip() else "no docstring (the API reference needs a summary)"
 
 
-def _check(kind: str, gap) -> None:
+def _description(name: str, doc: str) -> str | None:
+    """The text documenting ``name``: its list entry with the indented lines under it, else the
+    paragraphs that name it as a literal."""
+    n = re.escape(name)
+    entry = re.compile(rf"^(\s*)(?:[\w*]+\s*,\s*)*\*{{0,2}}{n}(?:\s*,\s*[\w*]+)*\s*(?:\([^)]*\))?\s*:")
+    lines = doc.splitlines()
+    for i, line in enumerate(lines):
+        m = entry.match(line)
+        if m:
+            indent, out = len(m.group(1)), [line]
+            for nxt in lines[i + 1:]:
+                if nxt.strip() and len(nxt) - len(nxt.lstrip()) <= indent:
+                    break
+                out.append(nxt)
+            return "\n".join(out)
+    literal = re.compile(rf"``\*{{0,2}}{n}``|`{n}`|``{n}\b[^`]*``")
+    paragraphs = [p for p in re.split(r"\n\s*\n", doc) if literal.search(p)]
+    return "\n\n".join(paragraphs) if paragraphs else None
+
+
+def _unit_gap(qualname, obj) -> str | None:
+    """The physical parameters whose description gives neither a unit nor a shape, or None."""
+    if inspect.isfunction(obj) and _is_typer_command(obj):
+        return None
+    doc = _doc(obj)
+    bare = []
+    for p in _params(obj):
+        text = _description(p, doc) if p in PHYSICAL else None
+        if text is not None and not (_UNIT.search(text) or _SHAPE.search(text)):
+            bare.append(p)
+    return f"no [unit] or (shape) for: {', '.join(bare)}" if bare else None
+
+
+def _check(gap) -> None:
     gaps = {q: g for q, o in CASES if (g := gap(q, o))}
-    new = {q: g for q, g in gaps.items() if q not in TODO[kind]}
-    fixed = sorted(TODO[kind] - set(gaps))
-    assert not new, "\n".join(f"{q}: {g}" for q, g in sorted(new.items()))
-    assert not fixed, f"fixed, now delete from tests/docstrings_todo.txt ({kind}): {fixed}"
-
-
-def test_todo_names_exist():
-    names = {q for q, _ in CASES}
-    stale = sorted((TODO["params"] | TODO["summary"]) - names)
-    assert not stale, f"tests/docstrings_todo.txt names callables that no longer exist: {stale}"
+    assert not gaps, "\n".join(f"{q}: {g}" for q, g in sorted(gaps.items()))
 
 
 def test_parameters_documented():
-    _check("params", _param_gap)
+    _check(_param_gap)
 
 
 def test_summary_line():
-    _check("summary", _summary_gap)
+    _check(_summary_gap)
+
+
+def test_physical_parameters_give_units():
+    _check(_unit_gap)
+
+
+def test_unit_rule_reads_descriptions():
+    """The rule itself: a unit or a shape passes, a bare description fails, either style."""
+    google = "Summary.\n\nArgs:\n    z: altitude [ft].\n    v: speed.\n    X: states ``(N, 5)``.\n"
+    assert _UNIT.search(_description("z", google))
+    assert not (_UNIT.search(_description("v", google)) or _SHAPE.search(_description("v", google)))
+    assert _SHAPE.search(_description("X", google))
+    numpy = "Summary.\n\nParameters\n----------\nx0:\n    Initial state, shape ``(n,)``.\n"
+    assert _SHAPE.search(_description("x0", numpy))
+    assert _description("t", "Flies from ``t`` [s] on.") == "Flies from ``t`` [s] on."
