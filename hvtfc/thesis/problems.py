@@ -472,8 +472,7 @@ def constraint_violations(cfg, number: int, dyn: Dynamics, X: np.ndarray, U: np.
 def ocp_cost(cfg, number: int, times: np.ndarray, X: np.ndarray, U: np.ndarray) -> float:
     """The problem's cost by docs/model.md §10's quadrature from node states and held controls.
 
-    Args:
-        cfg, number, times, X, U: as :func:`constraint_violations`; node times ``(N,)`` [s].
+    ``cfg``, ``number``, ``X``, ``U`` as in :func:`constraint_violations`; node ``times`` ``(N,)`` [s].
     """
     s = _section(cfg, number)
     dt = np.diff(times)
