@@ -442,6 +442,10 @@ def constraint_violations(cfg, number: int, dyn: Dynamics, X: np.ndarray, U: np.
     """Worst violation of each constraint at the nodes after the first, in ft, rad or R (0 when met).
 
     No-fly zones are evaluated on the trajectory's own x positions.
+
+    Args:
+        cfg, number, dyn: the loaded config, the problem (1, 2 or 3) and its Dynamics.
+        X, U: node states ``(N, n)`` [ft, ft, rad, rad, ft/s(, rad/s)], held controls ``(N−1, 1)``.
     """
     out = {}
     if number == 1:
@@ -466,7 +470,10 @@ def constraint_violations(cfg, number: int, dyn: Dynamics, X: np.ndarray, U: np.
 
 
 def ocp_cost(cfg, number: int, times: np.ndarray, X: np.ndarray, U: np.ndarray) -> float:
-    """The problem's cost by docs/model.md §10's quadrature from node states and held controls."""
+    """The problem's cost by docs/model.md §10's quadrature from node states and held controls.
+
+    ``cfg``, ``number``, ``X``, ``U`` as in :func:`constraint_violations`; node ``times`` ``(N,)`` [s].
+    """
     s = _section(cfg, number)
     dt = np.diff(times)
     if number == 1:
@@ -555,6 +562,11 @@ def solve_ocp(number: int, cfg, aero, *, hessian: str | None = None, max_iter: i
     the zones its own trajectory passes through). ``variant`` is ``thesis``
     or ``flyable`` (:func:`build_ocp`); the returned states are the model's
     (OCP 1's carried previous elevon is dropped).
+
+    Args:
+        number, cfg, aero: the problem (1, 2 or 3), the loaded config, the aero model it uses.
+        hessian, max_iter: ``full``, ``gauss-newton`` or None; DPIP's iteration limit or None.
+        max_outer, progress: the most OCP 2 zone re-solves; ``progress(text, fraction)`` or None.
     """
     t0 = time.perf_counter()
     nodes = _section(cfg, number).nodes  # DPIP holds about 8 KB per node (Jacobians, Hessians, gains)
