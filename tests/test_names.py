@@ -4,9 +4,9 @@
 *trimmed* names the aerodynamics at the elevon that zeroes the moment and all
 that is built from them (groups, config keys, outputs, options); *trim* is
 the solve alone. The retired spellings below must not come back into the
-package, its configs, the docs, the examples or the benchmarks; the one
-allowed place is ``hvtfc.config.RENAMED_KEYS``, which maps an old config key
-to its new name for the error message.
+package, its configs, the docs, the examples, the benchmarks or the other
+tests; the one allowed place is ``hvtfc.config.RENAMED_KEYS``, which maps an
+old config key to its new name for the error message.
 """
 
 import ast
@@ -42,9 +42,9 @@ PATTERN = re.compile("|".join(f"(?:{p})" for p in RETIRED), re.MULTILINE)
 
 def _sources() -> list[Path]:
     files = [*PACKAGE.rglob("*.py"), *(PACKAGE / "configs").glob("*.toml"), REPO / "README.md", REPO / "Makefile"]
-    for folder in ("docs", "examples", "benchmarks"):
+    for folder in ("docs", "examples", "benchmarks", "tests"):
         files += [p for p in (REPO / folder).rglob("*") if p.suffix in (".py", ".md", ".rst", ".toml")
-                  and "_build" not in p.parts]
+                  and "_build" not in p.parts and p != Path(__file__).resolve()]
     return sorted(files)
 
 

@@ -4,7 +4,7 @@ Every form the solver uses (batch step, exact Jacobians, differenced second
 partials, one state, the line search's feedback rollout) is held to the
 numpy path (:meth:`hvtfc.dynamics.Dynamics.rk4_step` and
 :func:`hvtfc.ocp.problem.fd_stage_jacobian`) at random states across the
-trim domain; then DPIP on OCP 1-3 is run both ways with the same options and
+trimmed domain; then DPIP on OCP 1-3 is run both ways with the same options and
 must take the same iterates.
 """
 
@@ -33,10 +33,10 @@ def strict_aero(cfg, default_artifacts):
 
 
 def _states(cfg, ocp, rng, rows):
-    """Random states around the problem's start: z, α and v spread across the trim domain."""
+    """Random states around the problem's start: z, α and v spread across the trimmed domain."""
     X = np.tile(ocp.problem.x0, (rows, 1))
     X[:, IZ] = rng.uniform(50_000.0, 90_000.0, rows)
-    X[:, IALPHA] = rng.uniform(*cfg.domains.trim_alpha, rows)
+    X[:, IALPHA] = rng.uniform(*cfg.domains.trimmed_alpha, rows)
     X[:, IV] = rng.uniform(5_500.0, 6_500.0, rows)
     X[:, 2] = X[:, IALPHA] + rng.uniform(-0.05, 0.05, rows)  # θ: a flight-path angle of ±0.05 rad
     return X
