@@ -188,9 +188,7 @@ def stationarity_k(fx, fu, qx, qu, vx):
             g = qu[k, j]
             for i in range(n):
                 g += fu[k, i, j] * lam[i]
-            a = abs(g)
-            if a > worst:  # (a NaN never wins, as in Python's max)
-                worst = a
+            worst = max(worst, abs(g))  # (a NaN never wins, as in Python's max)
         for j in range(n):
             acc = qx[k, j]
             for i in range(n):

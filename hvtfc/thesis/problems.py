@@ -36,8 +36,8 @@ import numpy as np
 from hvtfc._memory import check_fits
 from hvtfc.dynamics import IALPHA, IV, IX, IZ, Dynamics, dynamics_from_config
 from hvtfc.errors import DomainError, InputError
-from hvtfc.ocp.dpip import Options, Result, WarmStart, solve
 from hvtfc.ocp.compiled import CompiledStep
+from hvtfc.ocp.dpip import Options, Result, WarmStart, solve
 from hvtfc.ocp.problem import (
     FD_REL_STEP_JAC,
     LastBatchMemo,
@@ -574,8 +574,8 @@ def solve_ocp(number: int, cfg, aero, *, hessian: str | None = None, max_iter: i
     ocp = build_ocp(number, cfg, aero, hessian=hessian, max_iter=max_iter, variant=variant)
     uncontrolled = rollout(ocp.problem, ocp.u0)
     res, outer, settled, histories = _solve_settling_zones(number, cfg, aero, ocp, progress, max_outer,
-                                                           dict(hessian=hessian, max_iter=max_iter,
-                                                                variant=variant))
+                                                           {"hessian": hessian, "max_iter": max_iter,
+                                                            "variant": variant})
     ocp = res.ocp
     res = res.result
     elapsed = time.perf_counter() - t0
