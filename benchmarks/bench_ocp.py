@@ -52,11 +52,14 @@ def _ocp_rows(cfg, p, tfc, direct, repeats):
     for name, t in (("tfc", t_tfc), ("direct", t_dir)):
         sol = sols[name]
         th = TABLE_4_2[(p, name)]
+        total = len(sol.history["cost"]) if sol.history else sol.result.iterations  # every solve's
         rows.append(row(
-            f"OCP {p}, {name} aerodynamics ({_stopped(sol)}, {sol.result.iterations} iterations)",
+            f"OCP {p}, {name} aerodynamics ({_stopped(sol)}, {total} iterations"
+            + (f" over {sol.outer_iterations} solves)" if sol.outer_iterations > 1 else ")"),
             t, "same OCP, direct model, same repeats" if name == "tfc" else None,
             t_dir if name == "tfc" else None, TARGETS[(p, name)], id=f"ocp{p}-{name}",
-            iterations=sol.result.iterations, thesis_iterations=th[2], thesis_time_s=th[0],
+            iterations=total, last_solve_iterations=sol.result.iterations,
+            thesis_iterations=th[2], thesis_time_s=th[0],
             cost=sol.result.cost, converged=sol.converged, outer_iterations=sol.outer_iterations,
             kkt_error=_finite(getattr(sol, "kkt_error", None)),
         ))
@@ -124,14 +127,14 @@ def ipopt_row(cfg, number, tfc, sol, t_dpip, repeats) -> dict:
     if number == 2:
         extra["ipopt_zones_match"] = bool(np.array_equal(zone_masks(cfg, res.X[:, IX]), zones))
     return row(
-        f"{name} (IPOPT {res.status}, {res.iterations} iterations; DPIP {sol.result.iterations})",
+        f"{name} (IPOPT {res.status}, {res.iterations} iterations; DPIP {len(sol.history['cost'])})",
         t_dpip, "CasADi + IPOPT end to end (setup + solve)", total, None, id=rid,
         target_ratio=IPOPT_TARGET_RATIO, cost_dpip=sol.result.cost, cost_ipopt=res.cost,
         cost_rel_diff=abs(rel), cost_dpip_minus_ipopt_rel=rel, target_cost_rel=COST_REL_TARGET,
         ipopt_setup_s=statistics.median(setups[1:]), ipopt_solve_s=statistics.median(solves[1:]),
         ipopt_iterations=res.iterations, ipopt_status=res.status,
         converged=bool(res.success and sol.converged), ipopt_success=bool(res.success),
-        dpip_converged=sol.converged, dpip_iterations=sol.result.iterations, **extra,
+        dpip_converged=sol.converged, dpip_iterations=len(sol.history["cost"]), **extra,
     )
 
 
