@@ -27,6 +27,7 @@ from hvtfc.cli.common import (
     state,
     unit_header,
     warn,
+    write_json_output,
 )
 from hvtfc.errors import DomainError, InputError
 from hvtfc.io import check_table_path, write_table
@@ -149,7 +150,8 @@ def aero(
     input: Path = typer.Option(None, "--input", "-i", help="CSV or HDF5 with columns altitude_ft (or altitude, z), "
                                "mach or velocity_fps (or velocity, v), alpha, elevon (or elevon_trim); "
                                "hvtfc's own aero and simulate outputs are accepted."),
-    output: Path = typer.Option(None, "--output", "-o", help="Write results to .csv, .h5 or .json."),
+    output: Path = typer.Option(None, "--output", "-o", help="Write results to .csv (unit-labelled header, "
+                                "'lift [lbf/ft]'), .h5 (a units attribute per column) or .json (the --json document)."),
     json_out: bool = typer.Option(False, "--json", help="Print results as JSON on stdout."),
     vehicle: str = typer.Option("stable", metavar="stable|unstable", help="Centre-of-mass variant."),
     method: str = typer.Option("direct", metavar="|".join(METHODS),
@@ -186,11 +188,15 @@ def aero(
         if max(float(np.abs(a).max()) for a in angles) > 1 and "radians" not in str(exc):
             raise DomainError(f"{exc}; angles are radians") from None
         raise
-    if output is not None:
-        write_table(rows, output, AERO_UNITS)
+    units = {k: u for k, u in AERO_UNITS.items() if rows and k in rows[0]}
+    if output is not None:  # .json: the document --json prints; .csv, .h5: the unit-labelled table
+        if output.suffix.lower() == ".json":
+            write_json_output(output, rows, units=units)
+        else:
+            write_table(rows, output, units)
         info(f"wrote {len(rows)} rows to {output}")
     if json_out:
-        print_json(rows, units={k: u for k, u in AERO_UNITS.items() if rows and k in rows[0]})
+        print_json(rows, units=units)
     elif output is None:
         cols = ["altitude_ft", "mach", "alpha", "elevon", "t_max", "lift", "drag", "moment"]
         cols += ["extrapolated"] if rows and "extrapolated" in rows[0] else []

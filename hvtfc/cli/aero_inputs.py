@@ -14,6 +14,8 @@ speed [ft/s]    velocity_fps, velocity, v   ``simulate`` (v)
                                             zero-moment: elevon_trim)
 ==============  ==========================  ==============================================
 
+A column may name its unit as hvtfc writes it (a CSV header ``z [ft]``, an
+HDF5 ``units`` attribute); a unit other than the one above is an error.
 Exactly one speed is needed (Mach or velocity); altitude defaults to sea level
 only when the file has no altitude column at all. Two columns that give the
 same input (``mach`` beside ``v`` as ``simulate`` writes them, ``elevon``
@@ -40,7 +42,7 @@ import numpy as np
 from hvtfc._checks import as_finite_array
 from hvtfc.cli.common import info
 from hvtfc.errors import DomainError, InputError
-from hvtfc.io import read_columns
+from hvtfc.io import read_columns_with_units
 
 #: Highest Mach number any method accepts (the perfect-gas panel model's range; config domains.mach ≤ 50).
 MACH_MAX = 50.0
@@ -58,6 +60,9 @@ INPUT_COLUMNS = {
 PRESSURES = ("p_upper", "p_lower", "p_nacelle", "p_aft", "p_elevon_upper", "p_elevon_lower")
 #: result columns hvtfc writes (aero, simulate): accepted in an --input file and ignored.
 RESULT_COLUMNS = (*PRESSURES, "t_max", "lift", "drag", "moment", "extrapolated", "t", "x", "theta", "q")
+#: input -> the units its column may name (a CSV header's ``z [ft]``, an HDF5 ``units`` attribute).
+INPUT_UNITS = {"altitude_ft": ("ft",), "mach": ("1", "-", ""), "velocity_fps": ("ft/s",),
+               "alpha": ("rad",), "elevon": ("rad",)}
 
 
 def accepted_names() -> str:
@@ -98,6 +103,16 @@ def _agree(path, name_a, a, name_b, b, what=""):
         )
 
 
+def _check_units(path: Path, units: dict[str, str | None]) -> None:
+    """An input column that names its unit must name the one hvtfc reads it in (ft, ft/s, rad, 1)."""
+    for key, names in INPUT_COLUMNS.items():
+        for name in names:
+            unit = units.get(name)
+            if unit is not None and unit not in INPUT_UNITS[key]:
+                raise InputError(f"input file {path} column '{name}' is in {unit!r}; hvtfc reads it in "
+                                 f"{INPUT_UNITS[key][0]!r} (convert it, or drop the unit)")
+
+
 def from_file(path: Path, trim: bool, atmosphere) -> Conditions:
     """Conditions from an ``--input`` table (see the module docstring for the columns).
 
@@ -106,7 +121,8 @@ def from_file(path: Path, trim: bool, atmosphere) -> Conditions:
         trim: zero-moment (trimmed) conditions, without an elevon column.
         atmosphere: the :class:`~hvtfc.physics.atmosphere.Atmosphere` (Mach from velocity).
     """
-    cols = read_columns(path)
+    cols, units = read_columns_with_units(path)
+    _check_units(path, units)
     known = {c for names in INPUT_COLUMNS.values() for c in names} | set(RESULT_COLUMNS)
     unknown = [c for c in cols if c not in known]
     if unknown:

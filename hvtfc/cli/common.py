@@ -8,7 +8,6 @@ turned into one line on stderr and exit code 2 by :func:`hvtfc.cli.main`.
 from __future__ import annotations
 
 import contextlib
-import json
 import sys
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -66,58 +65,40 @@ def warn(msg: str) -> None:
     err_console.print(msg, markup=False, highlight=False, soft_wrap=True)
 
 
-#: version of every ``--json`` document's layout (``"schema": "hvtfc.COMMAND/1"``); bump on a breaking change.
-JSON_SCHEMA_VERSION = 1
-
-
 def json_document(obj, schema: str | None = None, units: dict[str, str] | None = None) -> dict:
-    """The one ``--json`` convention: a single object ``{"schema": "hvtfc.COMMAND/1", "units": {...}, ...}``.
+    """The one ``--json`` convention (:func:`hvtfc.io.json_document`): ``{"schema": "hvtfc.COMMAND/1", "units": {...}, ...}``.
 
-    ``schema`` defaults to the running command's name (``hvtfc solve-ocp`` ->
-    ``hvtfc.solve-ocp/1``); a list of rows becomes ``{"rows": [...]}``; keys are
-    snake_case, and ``units`` maps each numeric key to its unit (``"1"`` for a
-    dimensionless number) beside the values.
+    ``schema`` defaults to the document's own ``schema`` key, else the running
+    command's name (``hvtfc solve-ocp`` -> ``hvtfc.solve-ocp/1``); a list of
+    rows becomes ``{"rows": [...]}``; keys are snake_case, and ``units`` maps
+    each numeric key to its unit (``"1"`` for a dimensionless number) beside the values.
     """
+    from hvtfc.io import json_document as document
+
     if schema is None and isinstance(obj, dict) and "schema" in obj:
         schema = obj["schema"]  # a document that names its own schema keeps it
-    if schema is None:
-        schema = _STATE.command or "hvtfc"
-    doc = {"schema": f"hvtfc.{schema}/{JSON_SCHEMA_VERSION}" if "/" not in schema else schema}
-    if units:
-        doc["units"] = dict(units)
-    if isinstance(obj, dict):
-        doc.update({k: v for k, v in obj.items() if k != "schema"})
-    else:
-        doc["rows"] = obj
-    return doc
+    return document(obj, schema or _STATE.command or "hvtfc", units)
 
 
 def print_json(obj, schema: str | None = None, units: dict[str, str] | None = None) -> None:
     """Machine-readable output on stdout: one JSON object (:func:`json_document`); NaN is null."""
-    import math
-    import sys
+    from hvtfc.io import json_text
 
-    def clean(o):
-        if isinstance(o, float) and not math.isfinite(o):
-            return None
-        if isinstance(o, dict):
-            return {k: clean(v) for k, v in o.items()}
-        if isinstance(o, (list, tuple)):
-            return [clean(v) for v in o]
-        return o
-
-    doc = json.loads(json.dumps(json_document(obj, schema, units), default=_json_default))  # numpy to plain
-    sys.stdout.write(json.dumps(clean(doc), indent=2, allow_nan=False) + "\n")
+    sys.stdout.write(json_text(json_document(obj, schema, units)))
 
 
-def _json_default(o):
-    import numpy as np
+def write_json_output(path: Path, obj, schema: str | None = None, units: dict[str, str] | None = None) -> Path:
+    """``--output FILE.json``: the very document ``--json`` prints (:func:`print_json`), written atomically.
 
-    if isinstance(o, np.generic):
-        return o.item()
-    if isinstance(o, np.ndarray):
-        return o.tolist()
-    raise TypeError(type(o).__name__)
+    Args:
+        path: the ``.json`` file.
+        obj: the document's values (a dict, or a list of rows).
+        schema: its schema name (default: the running command's).
+        units: ``{key: unit}`` of its numeric values.
+    """
+    from hvtfc.io import write_json
+
+    return write_json(path, json_document(obj, schema, units))
 
 
 def parse_list(text: str | None, name: str) -> list[float] | None:

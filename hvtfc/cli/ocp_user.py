@@ -9,7 +9,7 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-from hvtfc.cli.common import config, console, info, print_json, state, table
+from hvtfc.cli.common import config, console, info, print_json, state, table, write_json_output
 from hvtfc.errors import InputError
 
 #: the solve-ocp options that make a user problem
@@ -85,14 +85,18 @@ def solve_user(spec, aero_name: str, hessian, output: Path | None, json_out: boo
         sol = solve_problem(spec, cfg, aero, hessian=hessian)
         update("done", 1.0)
     rows, units = spec_table(spec, cfg, sol, aero)
-    if output is not None:
-        write_table(rows, output, units, unit_header=True)
-        info(f"wrote {len(rows)} nodes to {output}")
     summary = {"preset": spec.preset, "aero": aero_name, "converged": sol.converged,
                "stop_reason": sol.stop_reason, "iterations": sol.result.iterations,
                "time_s": sol.time_s, "cost": sol.result.cost, "violations": sol.violations}
+    doc = {**summary, "units": units, "nodes": rows}
+    if output is not None:  # .json: the document --json prints; .csv, .h5: the unit-labelled table
+        if output.suffix.lower() == ".json":
+            write_json_output(output, doc)
+        else:
+            write_table(rows, output, units)
+        info(f"wrote {len(rows)} nodes to {output}")
     if json_out:
-        print_json({**summary, "units": units, "nodes": rows})
+        print_json(doc)
         return
     if not state().quiet:
         worst = ", ".join(f"{k} {v:.3g}" for k, v in sol.violations.items() if v > 0) or "none"
@@ -132,14 +136,24 @@ def artifact_columns(artifact, solve: str | None) -> tuple[dict, str]:
 
 
 def export_solves(artifact, rows_4_2: list[dict], output: Path) -> list[Path]:
-    """The pipeline's solutions as tables: one file, or one per solve (``NAME.ocp<p>-<aero>.csv``) when several."""
+    """The pipeline's solutions as tables: one file, or one per solve (``NAME.ocp<p>-<aero>.csv``) when several.
+
+    A ``.json`` file is one ``hvtfc.solve-ocp/1`` document as a user problem's
+    ``--json``: the solve's Table 4.2 identity and verdict, ``units`` and the
+    ``nodes`` (the CSV's rows).
+    """
     from hvtfc.io import write_table
 
-    solves = [(r["problem"], r["aero"], r.get("variant", "thesis")) for r in rows_4_2]
     written = []
-    for p, a, v in solves:
+    for row in rows_4_2:
+        p, a, v = row["problem"], row["aero"], row.get("variant", "thesis")
         prefix = f"ocp{p}/{a}" if v == "thesis" else f"{v}/ocp{p}/{a}"  # the solve-ocp stage's layout
         rows, units = _solve_rows(config(), artifact, p, a, prefix)
-        path = output if len(solves) == 1 else output.with_name(f"{output.stem}.ocp{p}-{a}{output.suffix}")
-        written.append(write_table(rows, path, units, unit_header=True))
+        path = output if len(rows_4_2) == 1 else output.with_name(f"{output.stem}.ocp{p}-{a}{output.suffix}")
+        if path.suffix.lower() == ".json":
+            doc = {"problem": p, "aero": a, "variant": v, "converged": row.get("converged"),
+                   "stop_reason": row.get("stop_reason"), "units": units, "nodes": rows}
+            written.append(write_json_output(path, doc, schema="solve-ocp"))
+        else:
+            written.append(write_table(rows, path, units))
     return written

@@ -32,6 +32,7 @@ from hvtfc.cli.common import (
     run_stage_cli,
     show_table,
     state,
+    write_json_output,
 )
 from hvtfc.errors import DomainError, InputError
 
@@ -263,13 +264,16 @@ def _tool(model, method, control, tf, start, output, vehicle, integrator, hold, 
     units = {"t": "s", "elevon_trim": "rad", "t_max": "R", "mach": "1",
              **dict(zip(run.state_names, run.state_units)),
              **dict(zip(run.control_names, run.control_units))}
-    if output is not None:
-        write_table(rows, output, units)
+    doc = {"completed": bool(run.completed), "message": run.message, "integrator": run.integrator,
+           "state_names": list(run.state_names), "control_names": list(run.control_names), "rows": rows}
+    if output is not None:  # .json: the document --json prints; .csv, .h5: the unit-labelled table
+        if output.suffix.lower() == ".json":
+            write_json_output(output, doc, units=units)
+        else:
+            write_table(rows, output, units)
         info(f"wrote {len(rows)} nodes to {output} ({run.integrator}, {run.wall_time:.2f} s)")
     if json_out:
-        print_json({"completed": bool(run.completed), "message": run.message, "integrator": run.integrator,
-                    "state_names": list(run.state_names), "control_names": list(run.control_names),
-                    "rows": rows}, units=units)
+        print_json(doc, units=units)
     if not run.completed:
         err_console.print(f"warning: {model} run {run.message}", markup=False, highlight=False)
 
@@ -302,7 +306,8 @@ def simulate(
         "[default: simulation.start]."
     )] = None,
     output: Annotated[
-        Path | None, Opt("--output", "-o", help="Tool mode: .csv, .h5 or .json file.")
+        Path | None, Opt("--output", "-o", help="Tool mode: .csv (unit-labelled header, 'z [ft]'), .h5 "
+                                   "(a units attribute per column) or .json (the --json document).")
     ] = None,
     vehicle: Annotated[str, Opt(metavar="stable|unstable", help="Tool mode: centre-of-mass variant.")] = "stable",
     integrator: Annotated[

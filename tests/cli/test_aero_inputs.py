@@ -16,6 +16,7 @@ import h5py
 import numpy as np
 import pytest
 
+from hvtfc.io import read_columns
 from tests.cli.test_cli_errors import SMOKE, assert_one_line_error
 
 
@@ -77,10 +78,12 @@ def test_simulate_output_is_read_back(run_cli, tmp_path):
     code, _, err = run_cli("--config", SMOKE, "simulate", "--model", "zero-moment", "--control", "0",
                            "--tf", "2", "--output", traj)
     assert code == 0, err
-    cols = traj.read_text().splitlines()[0].split(",")
-    assert {"z", "v", "mach", "elevon_trim"} <= set(cols)
+    header = traj.read_text().splitlines()[0].split(",")
+    # the one convention of every CSV hvtfc writes: "name [unit]", the unit as in the JSON units object
+    assert header == ["t [s]", "x [ft]", "z [ft]", "theta [rad]", "alpha [rad]", "v [ft/s]", "q [rad/s]",
+                      "elevon_trim [rad]", "t_max [R]", "mach [1]"]
     rows, _ = _aero_json(run_cli, "--input", traj, pre=("--config", SMOKE))
-    data = np.genfromtxt(traj, delimiter=",", names=True)
+    data = read_columns(traj)
     assert [r["altitude_ft"] for r in rows] == pytest.approx(data["z"], rel=1e-12)
     assert [r["mach"] for r in rows] == pytest.approx(data["mach"], rel=1e-12)
     assert [r["elevon"] for r in rows] == pytest.approx(data["elevon_trim"], rel=1e-12)
@@ -99,6 +102,55 @@ def test_aero_output_is_read_back(run_cli, tmp_path, ext):
     for a, b in zip(first, again):
         for k in ("altitude_ft", "mach", "alpha", "elevon", "lift", "drag"):
             assert b[k] == pytest.approx(a[k], rel=1e-12), k
+
+
+def test_aero_csv_header_names_every_unit_and_reads_back(run_cli, tmp_path):
+    """15.8: the aero CSV header carries units, in the convention of solve-ocp's CSV and the JSON units."""
+    out = tmp_path / "o.csv"
+    args = ("--mach", "5,6", "--alpha", "0.05", "--elevon", "0.1")
+    code, _, err = run_cli("aero", *args, "--output", out)
+    assert code == 0, err
+    header = out.read_text().splitlines()[0].split(",")
+    assert header == ["altitude_ft [ft]", "mach [1]", "alpha [rad]", "elevon [rad]", "p_upper [psf]",
+                      "p_lower [psf]", "p_nacelle [psf]", "p_aft [psf]", "p_elevon_upper [psf]",
+                      "p_elevon_lower [psf]", "t_max [R]", "lift [lbf/ft]", "drag [lbf/ft]",
+                      "moment [ft*lbf/ft]"]
+    doc = _aero_json_doc(run_cli, *args)
+    assert header == [f"{k} [{doc['units'][k]}]" for k in doc["rows"][0]]  # the JSON's keys and units
+    again, _ = _aero_json(run_cli, "--input", out)
+    assert again == doc["rows"]  # every column read back, every value identical
+
+
+def _aero_json_doc(run_cli, *args):
+    code, out, err = run_cli("aero", *args, "--json")
+    assert code == 0, err
+    return json.loads(out)
+
+
+def test_a_surrogates_missing_pressures_read_back_as_nan(run_cli, tmp_path, default_artifacts):
+    """A surrogate has no panel pressures: the CSV holds nan there (not an empty field) and reads back."""
+    out = tmp_path / "o.csv"
+    args = ("--artifacts", default_artifacts, "aero", "--method", "tfc", "--altitude", "30000", "--mach", "5",
+            "--alpha", "0.05", "--elevon", "0.1")
+    code, _, err = run_cli(*args, "--output", out)
+    assert code == 0, err
+    header, row = out.read_text().splitlines()
+    assert dict(zip(header.split(","), row.split(",")))["p_upper [psf]"] == "nan"
+    code, out_json, err = run_cli("--artifacts", default_artifacts, "aero", "--input", out, "--json")
+    assert code == 0, err
+    assert json.loads(out_json)["rows"][0]["altitude_ft"] == 30000.0
+
+
+@pytest.mark.parametrize("header, fragment", [
+    ("altitude [m],mach,alpha,elevon", "column 'altitude' is in 'm'; hvtfc reads it in 'ft'"),
+    ("altitude_ft,mach,alpha [deg],elevon", "column 'alpha' is in 'deg'; hvtfc reads it in 'rad'"),
+    ("z,velocity [m/s],alpha,elevon", "column 'velocity' is in 'm/s'; hvtfc reads it in 'ft/s'"),
+])
+def test_an_input_column_in_another_unit_is_an_error(run_cli, tmp_path, header, fragment):
+    """A header that names a unit other than hvtfc's is refused, never read as if it were ft or rad."""
+    code, out, err = run_cli("aero", "--input", _csv(tmp_path, header + "\n30000,5,0.1,0.1\n"), "--json")
+    assert_one_line_error(code, err, fragment)
+    assert out == ""
 
 
 def test_dangling_hdf5_links_are_one_line_errors(run_cli, tmp_path):
@@ -127,7 +179,7 @@ def test_flag_in_csv_output(run_cli, tmp_path):
     code, _, err = run_cli("--quiet", "aero", "--mach", "8", "--alpha", "0", "--elevon", "0", "--output", out)
     assert code == 0 and "warning:" in err and "mach = 8" in err  # printed even with --quiet
     header, row = out.read_text().splitlines()
-    assert dict(zip(header.split(","), row.split(",")))["extrapolated"] == "1"
+    assert dict(zip(header.split(","), row.split(",")))["extrapolated [1]"] == "1"
 
 
 def test_inside_the_domain_no_flag_no_warning(run_cli):

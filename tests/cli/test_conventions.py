@@ -90,6 +90,47 @@ def test_solve_ocp_json_has_the_reflown_checks_and_state_names(run_cli, smoke_co
     assert doc["units"]["z"] == "ft" and doc["units"]["q"] == "rad/s"
 
 
+# ------------------------------------------------------- --output FILE.json
+@pytest.mark.parametrize("command, args", [
+    ("aero", ["aero", "--mach", "5,6", "--alpha", "0.05", "--trim"]),
+    ("simulate", ["simulate", "--model", "full-state", "--control", "0.01", "--tf", "1"]),
+    ("solve-ocp", ["solve-ocp", "--problem", "1", "--aero", "tfc", "--tf", "5", "--nodes", "26"]),
+])
+def test_output_json_is_the_json_document(run_cli, tmp_path, default_artifacts, command, args):
+    """15.9: `--output x.json` wrote a bare list; it is the very object `--json` prints (schema, units, ...)."""
+    out = tmp_path / "o.json"
+    code, stdout, err = run_cli("--artifacts", default_artifacts, *args, "--output", out, "--json")
+    assert code == 0, err
+    written = out.read_text()
+    assert written == stdout  # the same document, byte for byte
+    doc = _doc(written, command)
+    rows = doc.get("rows") or doc.get("nodes")
+    assert rows and set(rows[0]) <= set(doc["units"])  # every value's unit beside it
+    assert all(isinstance(u, str) and u for u in doc["units"].values())
+
+
+def test_solve_ocp_output_json_is_one_document_per_solve(run_cli, smoke_copy, tmp_path):
+    """The pipeline's solutions to .json: per solve, a hvtfc.solve-ocp/1 object as a user problem's --json."""
+    out = tmp_path / "sol.json"
+    code, _, err = run_cli("--quiet", "--config", SMOKE, "--artifacts", smoke_copy, "solve-ocp", "--output", out)
+    assert code == 0, err
+    files = sorted(tmp_path.glob("sol.*.json"))
+    assert [p.name for p in files] == ["sol.ocp1-tfc.json", "sol.ocp2-tfc.json", "sol.ocp3-tfc.json"]
+    csv_out = tmp_path / "sol.csv"
+    code, _, err = run_cli("--quiet", "--config", SMOKE, "--artifacts", smoke_copy, "solve-ocp", "--output", csv_out)
+    assert code == 0, err
+    from hvtfc.io import read_columns_with_units
+
+    for p, f in enumerate(files, 1):
+        doc = _doc(f.read_text(), "solve-ocp")
+        assert (doc["problem"], doc["aero"], doc["variant"]) == (p, "tfc", "thesis")
+        cols, units = read_columns_with_units(tmp_path / f"sol.ocp{p}-tfc.csv")
+        assert list(doc["units"]) == list(cols) and doc["units"] == units  # the CSV's columns and units
+        for k, v in cols.items():
+            got = np.array([np.nan if r[k] is None else r[k] for r in doc["nodes"]], dtype=float)
+            assert np.array_equal(got, v, equal_nan=True), k
+
+
 def test_carleman_json_schema_and_verdict_in_words(run_cli, smoke_copy):
     code, out, err = run_cli("--config", SMOKE, "--artifacts", smoke_copy, "carleman", "--json")
     assert code == 0, err

@@ -21,7 +21,7 @@ def _solution_table(tmp_path, ext=".csv"):
                      "z_target": 60600.0 if i == 10 else None})
     units = {"t": "s", "x": "ft", "z": "ft", "theta": "rad", "alpha": "rad", "v": "ft/s", "q_control": "rad/s",
              "t_max": "R", "alpha_max": "rad", "t_max_max": "R", "z_target": "ft"}
-    return write_table(rows, tmp_path / f"sol{ext}", units, unit_header=True)
+    return write_table(rows, tmp_path / f"sol{ext}", units)
 
 
 @pytest.mark.parametrize("ext, magic", [(".png", b"\x89PNG"), (".svg", b"<?xml")])

@@ -67,7 +67,7 @@ def test_a_solution_table_round_trips_as_an_initial_guess(cfg, tfc, tmp_path):
     rows, units = spec_table(spec, cfg, sol, tfc)
     assert units["alpha"] == "rad" and units["t_max"] == "R" and units["alpha_max"] == "rad"
     for ext in (".csv", ".h5"):
-        path = write_table(rows, tmp_path / f"sol{ext}", units, unit_header=True)
+        path = write_table(rows, tmp_path / f"sol{ext}", units)
         cols = read_columns(path)
         assert {"t", "x", "z", "theta", "alpha", "v", "q", "elevon", "alpha_max", "elevon_min"} <= set(cols)
         again = solve_problem(ProblemSpec(1, tf=5.0, nodes=26, initial_guess=path), cfg, tfc)
