@@ -69,6 +69,9 @@ class Stage:
             from the key, so spelling out a default changes nothing.
         files: ``files(artifacts) -> {name: digest}`` of files other than artifacts
             it reads; part of its key.
+        layout: version of the artifact's dataset layout (1 first); raised when the
+            layout changes, it changes the key (beyond 1), so an artifact of the old
+            layout is rebuilt rather than read as current.
     """
 
     name: str
@@ -79,6 +82,7 @@ class Stage:
     description: str = ""
     defaults: Callable[[Config], dict] = _no_options
     files: Callable[[Path], dict] = _no_files
+    layout: int = 1
 
 
 def artifact_path(artifacts: Path, name: str) -> Path:

@@ -104,7 +104,7 @@ def canonical_options(stage: Stage, cfg: Config, options: dict | None) -> dict:
 
 def stage_key(stage: Stage, cfg: Config, input_keys: dict[str, str], options: dict | None = None,
               artifacts: str | Path | None = None) -> str:
-    """SHA-256 of the stage's config sections, non-default options, input keys, files and version.
+    """SHA-256 of the stage's config sections, non-default options, input keys, files, version and layout.
 
     Args:
         stage: the :class:`~hvtfc.pipeline.base.Stage`.
@@ -123,6 +123,8 @@ def stage_key(stage: Stage, cfg: Config, input_keys: dict[str, str], options: di
     files = stage.files(Path(artifacts or "artifacts"))
     if files:
         payload["files"] = files
+    if stage.layout != 1:  # (absent for layout 1, so the keys of unchanged stages stay as they were)
+        payload["layout"] = stage.layout
     text = json.dumps(payload, sort_keys=True, separators=(",", ":"), default=str)
     return hashlib.sha256(text.encode()).hexdigest()
 

@@ -77,13 +77,13 @@ STAGES: tuple[Stage, ...] = (
           defaults=_simulate_options),
     Stage("solve-ocp", FILES["solve-ocp"], OCP_SECTIONS, ("fit-xi",), stages_ocp.solve_all,
           "the thesis's OCPs 1-3 solved by DPIP with TFC and direct aerodynamics",
-          defaults=_solve_options),
+          defaults=_solve_options, layout=2),  # 2: multipliers and violation history per constraint row
     Stage("carleman", FILES["carleman"], ("carleman",), (), stages_carleman.run_carleman,
           "Carleman linearisation study (appendix)", defaults=_carleman_options),
     Stage("closed-loop", FILES["closed-loop"], stages_closed_loop.SECTIONS, ("fit-xi",),
           stages_closed_loop.closed_loop,
           "receding-horizon guidance of an OCP against the dispersed panel model, Monte Carlo on Dask",
-          defaults=_closed_loop_options),
+          defaults=_closed_loop_options, layout=2),  # 2: states one dataset per state
     Stage("report", FILES["report"], stages_report.SECTIONS, ("compare", "simulate", "solve-ocp", "carleman",
                                                                "closed-loop"),
           stages_report.make_report,

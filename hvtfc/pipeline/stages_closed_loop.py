@@ -17,12 +17,20 @@ from pathlib import Path
 
 import numpy as np
 
+from hvtfc.dynamics import FULL_STATE_NAMES, FULL_STATE_UNITS
 from hvtfc.errors import InputError
 from hvtfc.pipeline.base import StageOutput
+from hvtfc.pipeline.store import Columns
 
 SECTIONS = ("constants", "atmosphere", "vehicle", "domains", "simulation", "ocp1", "ocp2", "ocp3",
             "closed_loop")
-_UNITS = {1: "ft, ft, rad, rad, ft/s, rad/s", 2: "ft, ft, rad, rad, ft/s", 3: "ft, ft, rad, rad, ft/s"}
+
+
+def _states(arr) -> Columns:
+    """A state history ``(T, n)`` stored one state per dataset, each with its one unit (x, z [ft], ...)."""
+    arr = np.asarray(arr, dtype=float)
+    n = arr.shape[1]
+    return Columns(arr, tuple(FULL_STATE_NAMES[:n]), tuple(FULL_STATE_UNITS[:n]))
 
 
 def _config(cfg, options: dict):
@@ -45,8 +53,8 @@ def _case_data(r: dict) -> tuple[dict, dict]:
         f = r.get(kind)
         if not f:
             continue
-        st_units = _UNITS[1] if np.asarray(f["states"]).shape[1] == 6 else _UNITS[2]
-        for name, unit in (("times", "s"), ("states", st_units), ("t_max", "R")):
+        data[f"{prefix}/{kind}/states"] = _states(f["states"])
+        for name, unit in (("times", "s"), ("t_max", "R")):
             data[f"{prefix}/{kind}/{name}"] = np.asarray(f[name], dtype=float)
             units[f"{prefix}/{kind}/{name}"] = unit
     if "solve_times" in r:
@@ -94,10 +102,9 @@ def closed_loop(cfg, inputs, options, progress, artifacts=None):
     workers = options.get("workers") or c.workers or None
     results = run_cases(fly_case, payload, range(c.cases), scheduler=scheduler, workers=workers,
                         retries=c.retries, progress=prog)
-    data = {"nominal/states": nominal.X, "nominal/controls": nominal.U[:, 0],
+    data = {"nominal/states": _states(nominal.X), "nominal/controls": nominal.U[:, 0],
             "nominal/times": np.linspace(0.0, float(getattr(cfg, f"ocp{number}").tf), nominal.X.shape[0])}
-    units = {"nominal/states": _UNITS[number], "nominal/controls": "rad" if number == 1 else "rad/s",
-             "nominal/times": "s"}
+    units = {"nominal/controls": "rad" if number == 1 else "rad/s", "nominal/times": "s"}
     for r in results:
         d, u = _case_data(r)
         data.update(d)

@@ -80,17 +80,53 @@ def solution_data(cfg, p: int, sol, check: dict) -> tuple[dict, dict]:
         data[name] = _states(arr, ns)
     for name, arr, unit in (
         ("times", sol.times, "s"), ("controls", r.U[:, 0], "rad" if p == 1 else "rad/s"),
-        ("elevon", sol.elevon, "rad"), ("t_max", sol.t_max, "R"), ("multipliers", r.s, "1"),
-        ("history/cost", sol.history["cost"], "1"), ("history/violation", sol.history["violation"], "1"),
+        ("elevon", sol.elevon, "rad"), ("t_max", sol.t_max, "R"),
+        ("history/cost", sol.history["cost"], "1"),
         ("history/du", sol.history["du"], "rad" if p == 1 else "rad/s"),
         ("history/kkt_error", sol.history["kkt_error"], "1"), ("history/mu", sol.history["mu"], "1"),
     ):
         data[name] = np.asarray(arr, dtype=float)
         units[name] = unit
+    data.update(constraint_data(sol))
     extra, extra_units = figure_data(cfg, p, sol, check, ns)
     data.update(extra)
     units.update(extra_units)
     return data, units
+
+
+def _per(unit: str) -> str:
+    """The unit of a multiplier of a constraint in ``unit`` (the cost J is dimensionless): ``1/unit``."""
+    if unit == "1":
+        return "1"
+    num, slash, den = unit.partition("/")
+    return f"{den}/{num}" if slash else f"1/{unit}"
+
+
+def constraint_data(sol) -> dict:
+    """Each inequality row of the solve in its own unit: ``multipliers/<row>`` and ``history/violation/<row>``.
+
+    A row (:class:`~hvtfc.thesis.problems.IneqRow`) is one side of one
+    constraint, named as the solution tables' limit columns (``alpha_max``,
+    ``no_fly_zone1_z_min``, ``t_max_max``, ``..._between2`` at the second
+    between-node point). ``multipliers`` ``(N − 1, p)`` are DPIP's inequality
+    duals per stage in the constraint's own unit (the solver's dual of the
+    scaled row divided by its scale: ``1/ft``, ``1/rad``, ``1/R``, ``s/rad``,
+    ``1`` for Mach); ``history/violation`` ``(iterations, p)`` is each row's
+    worst excess over its limit at the stages after each iteration, in the
+    constraint's unit (ft, rad, R, rad/s, 1; 0 where met), over every solve.
+
+    Args:
+        sol: the :class:`~hvtfc.thesis.problems.OCPSolution` (with its ``ineq_rows``).
+    """
+    rows = sol.ineq_rows
+    s, hist = np.asarray(sol.result.s, dtype=float), np.asarray(sol.history["ineq_violation"], dtype=float)
+    if len(rows) != s.shape[1] or hist.shape[1:] != (len(rows),):
+        raise ValueError(f"OCP {sol.number}: {len(rows)} named inequality rows for duals of shape {s.shape} "
+                         f"and a violation history of shape {hist.shape}")
+    names = tuple(r.name for r in rows)
+    scale = np.array([r.scale for r in rows], dtype=float)
+    return {"multipliers": Columns(s / scale, names, tuple(_per(r.unit) for r in rows), axis=1),
+            "history/violation": Columns(hist * scale, names, tuple(r.unit for r in rows), axis=1)}
 
 
 def table_row(cfg, p: int, a: str, sol, check: dict) -> dict:

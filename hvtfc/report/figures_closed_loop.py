@@ -25,13 +25,18 @@ def _case_ids(art) -> list[str]:
     return sorted({k.split("/")[1] for k in art.data if k.startswith("cases/")})
 
 
+def _has(art, name: str) -> bool:
+    """Whether the artifact holds ``name``: one dataset, or a state history stored column by column."""
+    return name in art.data or name in art.stacks
+
+
 def fan_figure(cfg, art, path) -> Path | None:
     """Altitude over downrange (OCP 2, 3; with the zones and the terminal target) or α(t) (OCP 1)."""
-    if "nominal/states" not in art.data:
+    if not _has(art, "nominal/states"):
         return None
     number = art.meta.get("problem", 2)
     fig, ax = plt.subplots(figsize=(10, 5.5))
-    nom = art.data["nominal/states"]
+    nom = art["nominal/states"]
 
     def xy(times, states):
         return (times, states[:, 3]) if number == 1 else (states[:, 0] / 1e3, states[:, 1] / 1e3)
@@ -39,8 +44,8 @@ def fan_figure(cfg, art, path) -> Path | None:
     for cid in _case_ids(art):
         for kind, color in (("open", "tab:orange"), ("closed", "tab:blue")):
             key = f"cases/{cid}/{kind}"
-            if f"{key}/states" in art.data:
-                ax.plot(*xy(art.data[f"{key}/times"], art.data[f"{key}/states"]), color=color, lw=0.7,
+            if _has(art, f"{key}/states"):
+                ax.plot(*xy(art.data[f"{key}/times"], art[f"{key}/states"]), color=color, lw=0.7,
                         alpha=0.6)
     ax.plot(*xy(art.data["nominal/times"], nom), color="black", lw=2.0, label="nominal plan (TFC)")
     ax.plot([], [], color="tab:blue", label="closed loop (re-planned, panel-model truth)")

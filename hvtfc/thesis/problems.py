@@ -47,6 +47,7 @@ from hvtfc.ocp.problem import (
 )
 from hvtfc.thesis.costs import control_cost, tracking_cost
 from hvtfc.thesis.flyable import (
+    SCALE_RATE,
     Sampler,
     at_points,
     between_constraint,
@@ -62,6 +63,44 @@ SCALE_RAD = 0.1  # alpha constraints [rad] -> O(1)
 SCALE_MACH = 1.0
 SCALE_R = 10.0  # temperature constraint [R] -> O(1)
 INACTIVE = -1.0  # value of a switched-off constraint (DPIP convention)
+
+
+@dataclass(frozen=True)
+class IneqRow:
+    """One inequality row of a thesis problem, as the artifact names it.
+
+    Attributes:
+        name: the constraint and side, in the solution tables' limit-column names
+            (``alpha_max``, ``no_fly_zone1_z_min``, ``t_max_max``); a row at the
+            ``j``-th between-node point of each interval ends in ``_between{j}``.
+        unit: the unit of the constrained quantity (``ft``, ``rad``, ``1``, ``R``, ``rad/s``).
+        scale: that unit per solver unit: the row's value ``g`` times ``scale`` is
+            the excess over the limit in ``unit`` (ft by 10⁴, rad by 0.1, R by 10).
+    """
+
+    name: str
+    unit: str
+    scale: float
+
+
+_ELEVON_ROWS = (IneqRow("elevon_max", "rad", 1.0), IneqRow("elevon_min", "rad", 1.0))
+_ALPHA_ROWS = (IneqRow("alpha_max", "rad", SCALE_RAD), IneqRow("alpha_min", "rad", SCALE_RAD))
+_TRIM_DOMAIN_ROWS = (*_ALPHA_ROWS, IneqRow("mach_max", "1", SCALE_MACH), IneqRow("mach_min", "1", SCALE_MACH))
+_TEMPERATURE_ROWS = (IneqRow("t_max_max", "R", SCALE_R),)
+_RATE_ROWS = (IneqRow("elevon_rate_max", "rad/s", SCALE_RATE), IneqRow("elevon_rate_min", "rad/s", SCALE_RATE))
+
+
+def _zone_rows(cfg) -> tuple[IneqRow, ...]:
+    return tuple(IneqRow(f"no_fly_zone{i + 1}_z_{'min' if zone.side == 'floor' else 'max'}", "ft", SCALE_FT)
+                 for i, zone in enumerate(zones_from_config(cfg)))
+
+
+def _between_rows(rows: tuple[IneqRow, ...], setup) -> tuple[IneqRow, ...]:
+    """The rows of a node constraint at the between-node points, point by point (as they are stacked)."""
+    if setup.sampler is None or setup.sampler.size == 0:
+        return ()
+    return tuple(IneqRow(f"{r.name}_between{j}", r.unit, r.scale)
+                 for j in range(1, setup.sampler.size + 1) for r in rows)
 
 
 @dataclass(frozen=True)
@@ -81,6 +120,8 @@ class OCP:
             (:mod:`hvtfc.thesis.flyable`).
         sampler: the between-node points the path constraints also hold at (none for ``thesis``).
         between_zones: for flyable OCP 2, the between-node zone masks ``(2, N − 1, S)``.
+        ineq_rows: the problem's inequality rows in order (:class:`IneqRow`; empty
+            when unknown, as for a user problem's added bounds).
     """
 
     number: int
@@ -94,6 +135,7 @@ class OCP:
     variant: str = "thesis"
     sampler: Sampler | None = None
     between_zones: np.ndarray | None = None
+    ineq_rows: tuple[IneqRow, ...] = ()
 
 
 def _section(cfg, number: int):
@@ -289,7 +331,8 @@ def _ocp1(cfg, aero, setup: _Setup, zones):
         control_box_constraint(lim[0], lim[1], 1), next_state_constraint(ca, f, ca_jac, f_jac),
         *_at_points(ca, ca_jac, setup), *rate,
     )
-    return cost, g, g_jac, u0, None, setup
+    rows = (*_ELEVON_ROWS, *_ALPHA_ROWS, *_between_rows(_ALPHA_ROWS, setup), *(_RATE_ROWS if rate else ()))
+    return cost, g, g_jac, u0, None, setup, rows
 
 
 def _ocp2(cfg, aero, setup: _Setup, zones):
@@ -306,11 +349,14 @@ def _ocp2(cfg, aero, setup: _Setup, zones):
     zc, zc_jac = _zone_constraint(cfg, setup.dyn.n, node_zones)
     dc, dc_jac = _trim_domain_constraint(cfg, setup.dyn)
     pairs = [next_state_constraint(zc, f, zc_jac, f_jac), next_state_constraint(dc, f, dc_jac, f_jac)]
+    zone_rows = _zone_rows(cfg)
+    rows = (*zone_rows, *_TRIM_DOMAIN_ROWS)
     if setup.sampler is not None and setup.sampler.size:
         bz, bz_jac = _zone_constraint(cfg, setup.dyn.n, between)
         pairs += [between_constraint(bz, bz_jac, setup.sampler), *_at_points(dc, dc_jac, setup)]
+        rows += (*_between_rows(zone_rows, setup), *_between_rows(_TRIM_DOMAIN_ROWS, setup))
     g, g_jac = stack_constraints(*pairs)
-    return cost, g, g_jac, u0, (np.asarray(node_zones), between), setup
+    return cost, g, g_jac, u0, (np.asarray(node_zones), between), setup, rows
 
 
 def _ocp3(cfg, aero, setup: _Setup, zones):
@@ -321,7 +367,9 @@ def _ocp3(cfg, aero, setup: _Setup, zones):
     g, g_jac = stack_constraints(next_state_constraint(tc, f, tc_jac, f_jac),
                                  next_state_constraint(dc, f, dc_jac, f_jac),
                                  *_at_points(tc, tc_jac, setup), *_at_points(dc, dc_jac, setup))
-    return control_cost(s.weight, setup.dt), g, g_jac, np.zeros((s.nodes - 1, 1)), None, setup
+    rows = (*_TEMPERATURE_ROWS, *_TRIM_DOMAIN_ROWS, *_between_rows(_TEMPERATURE_ROWS, setup),
+            *_between_rows(_TRIM_DOMAIN_ROWS, setup))
+    return control_cost(s.weight, setup.dt), g, g_jac, np.zeros((s.nodes - 1, 1)), None, setup, rows
 
 
 #: Per problem: the equations of motion it flies and its builder.
@@ -364,13 +412,13 @@ def build_ocp(number: int, cfg, aero, *, zones=None, hessian: str | None = None,
     if sampler is not None and sampler.size:  # the step from the stages the points use (computed once)
         f, f_jac = (lambda X, U, k: sampler.step(X, U)), (lambda X, U, k: sampler.step_jacobians(X, U))
     setup = _Setup(dyn, np.linspace(0.0, s.tf, s.nodes), dt, x0, f, f_jac, _rk4_point(dyn, dt), fly, sampler)
-    cost, g, g_jac, u0, zones, setup = builder(cfg, aero, setup, zones)
+    cost, g, g_jac, u0, zones, setup, rows = builder(cfg, aero, setup, zones)
     problem = Problem(x0=setup.x0, N=s.nodes, dynamics=setup.f, dynamics_jac=setup.f_jac, ineq=g, ineq_jac=g_jac,
                       in_domain=_in_domain(dyn), name=f"OCP {number}", dynamics_point=setup.f_point,
                       ineq_names=INEQ_NAMES[number] if fly is None else None, **cost)
     node_zones, between = zones if zones is not None else (None, None)
     return OCP(number, dyn, problem, setup.times, dt, u0, _options(cfg, number, hessian, max_iter, aero),
-               zones=node_zones, variant=variant, sampler=sampler, between_zones=between)
+               zones=node_zones, variant=variant, sampler=sampler, between_zones=between, ineq_rows=rows)
 
 
 @dataclass(frozen=True)
@@ -396,6 +444,11 @@ class OCPSolution:
             key says which: ``alpha_rad``, ``elevon_rad``, ``mach``, ``no_fly_ft``,
             ``temperature_R``); 0 where met.
         variant: ``thesis`` or ``flyable`` (:mod:`hvtfc.thesis.flyable`).
+        history: the DPIP histories of every solve, one after the other (``cost``,
+            ``violation``, ``du``, ``kkt_error``, ``mu``, ``step``, and
+            ``ineq_violation`` ``(iterations, p)`` per inequality row, scaled).
+        ineq_rows: the inequality rows (:class:`IneqRow`) of ``result.s`` and
+            ``history["ineq_violation"]``'s columns (empty when unknown).
     """
 
     number: int
@@ -414,6 +467,7 @@ class OCPSolution:
     variant: str = "thesis"
     stop_rule: str | None = None
     kkt_error: float = float("nan")
+    ineq_rows: tuple[IneqRow, ...] = ()
 
 
 def constraint_violations(cfg, number: int, dyn: Dynamics, X: np.ndarray, U: np.ndarray) -> dict[str, float]:
@@ -528,10 +582,10 @@ def solve_ocp(number: int, cfg, aero, *, hessian: str | None = None, max_iter: i
     if settled and res.message.startswith("infeasible"):  # which constraint stays violated, not only the limit
         reason = res.message
     hist = {k: np.concatenate([np.asarray(getattr(h, k)) for h in histories]) for k in
-            ("cost", "violation", "du", "kkt_error", "mu", "step")}
+            ("cost", "violation", "du", "kkt_error", "mu", "step", "ineq_violation")}
     return OCPSolution(
         number=number, aero=aero.name, result=res, times=ocp.times, elevon=np.asarray(elevon),
         t_max=outs["t_max"], uncontrolled=uncontrolled, time_s=elapsed, outer_iterations=outer,
         converged=converged, stop_reason=reason, violations=viol, history=hist, variant=variant,
-        stop_rule=res.stop_rule, kkt_error=float(res.kkt_error),
+        stop_rule=res.stop_rule, kkt_error=float(res.kkt_error), ineq_rows=ocp.ineq_rows,
     )

@@ -194,6 +194,7 @@ def _with_additions(spec: ProblemSpec, ocp: OCP) -> OCP:
         old = (pb.ineq, pb.ineq_jac)
         changes["ineq"], changes["ineq_jac"] = stack_constraints(old, (g, g_jac)) if pb.ineq else (g, g_jac)
         changes["ineq_names"] = (*(pb.ineq_names or ()), *names) if pb.ineq_names else None
+        ocp = dataclasses.replace(ocp, ineq_rows=())  # the added rows have no IneqRow
     if spec.targets:
         idx = np.array([_state_index(c) for c in spec.targets])
         val = np.array(list(spec.targets.values()), dtype=float)
@@ -250,7 +251,7 @@ def solve_problem(spec: ProblemSpec, cfg, aero, *, hessian: str | None = None, m
     if settled and res.message.startswith("infeasible"):
         reason = res.message
     hist = {k: np.concatenate([np.asarray(getattr(h, k)) for h in histories]) for k in
-            ("cost", "violation", "du", "kkt_error", "mu", "step")}
+            ("cost", "violation", "du", "kkt_error", "mu", "step", "ineq_violation")}
     return OCPSolution(
         number=spec.preset, aero=aero.name, result=res, times=ocp.times,
         elevon=U[:, 0].copy() if spec.preset == 1 else outs["elevon"], t_max=outs["t_max"],

@@ -161,6 +161,7 @@ class _State:
     stop_rule: str | None = None
     message: str = ""
     hist: dict[str, list[float]] = field(default_factory=lambda: {k: [] for k in _HISTORY_KEYS})
+    hist_rows: list[Array] = field(default_factory=list)  # per iteration: each inequality row's worst violation
 
     def stop(self, reason: str, message: str, rule: str | None = None) -> None:
         self.stop_reason, self.message, self.stop_rule = reason, message, rule
@@ -431,6 +432,7 @@ def _record(st: _State, opts: Options, du: float, alpha: float, reg_used: float)
     viol = max(ineq_violation(pt), eq_violation(pt))
     for key, value in zip(_HISTORY_KEYS, (pt.cost, viol, du, st.kkt, st.mu, alpha, reg_used)):
         st.hist[key].append(value)
+    st.hist_rows.append(np.max(np.maximum(pt.c, 0.0), axis=0) if pt.c.size else np.zeros(pt.c.shape[1:]))
     if opts.verbose:
         print(f"{st.it:5d} {pt.cost:14.7e} {viol:9.2e} {st.kkt:9.2e} {st.mu:9.2e} "
               f"{alpha:7.4f} {reg_used:8.1e} {du:9.2e}")
@@ -516,6 +518,8 @@ def _result(st: _State, opts: Options, wall_time: float) -> Result:
         hessian=opts.hessian,
         variant=st.variant,
         mu=st.mu,
-        history=History(**{k: np.asarray(v, dtype=float) for k, v in st.hist.items()}),
+        history=History(**{k: np.asarray(v, dtype=float) for k, v in st.hist.items()},
+                        ineq_violation=np.asarray(st.hist_rows, dtype=float) if st.hist_rows
+                        else np.zeros((0, pt.c.shape[-1]))),
         penalty=float(st.rho_al),
     )

@@ -70,7 +70,11 @@ class History:
     ``kkt_error`` is at the iterate the iteration started from; ``du`` is the
     applied ``max |U_new - U_old|`` (0 on a failed line search); ``step`` the
     accepted line-search ``alpha`` (0 on failure); ``mu`` and ``reg`` the
-    barrier and regularisation the iteration used.
+    barrier and regularisation the iteration used. ``violation`` is the one
+    number the solver tests, ``max(max g, max |h|, 0)`` over every row in the
+    problem's own (scaled) units; ``ineq_violation`` ``(iterations, p)`` keeps
+    each inequality row apart: its worst ``max(g, 0)`` over the stages, at the
+    iterate after the iteration, in that row's unit.
     """
 
     cost: Array
@@ -80,6 +84,7 @@ class History:
     mu: Array
     step: Array
     reg: Array
+    ineq_violation: Array = field(default_factory=lambda: np.zeros((0, 0)))
 
 
 @dataclass(frozen=True, repr=False)
