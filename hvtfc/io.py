@@ -2,7 +2,11 @@
 
 Tables are lists of flat dicts (one per row). Output files are written
 atomically (temporary file in the same folder, then ``os.replace``), and the
-format follows the file's extension.
+format follows the file's extension. One unit convention for all of them
+(:func:`write_table`): every column has a unit; a CSV header cell is
+``NAME [UNIT]`` with the unit as the JSON ``units`` object gives it (``"1"``
+when dimensionless), an HDF5 column carries a ``units`` attribute, and a JSON
+file is one :func:`json_document` (``{"schema": ..., "units": {...}, ...}``).
 """
 
 from __future__ import annotations
