@@ -25,6 +25,14 @@ def bounded(lo=None, hi=None, *, default=dataclasses.MISSING, choices=None, leng
 
     ``lo_open=True`` excludes ``lo`` itself (a physical constant that must be
     strictly positive, or γ > 1).
+
+    Args:
+        lo: the smallest allowed value (None: no lower bound), in the field's unit.
+        hi: the largest allowed value (None: no upper bound), in the field's unit.
+        default: the field's default (none: the key is required).
+        choices: the allowed values (None: any in range).
+        length: the required list length (None: a scalar field).
+        lo_open: exclude ``lo`` itself.
     """
     md = {"lo": lo, "hi": hi, "choices": choices, "length": length, "lo_open": lo_open}
     return field(default=default, metadata=md)
@@ -182,6 +190,7 @@ class OCP1Cfg(_OCPCommon):
 @dataclass(frozen=True)
 class OCP2Cfg(_OCPCommon):
     flyable: FlyableCfg = bounded()  # noqa: RUF009
+    zone_search_tol: float = bounded(1e-14, 1e3)  # KKT tolerance of the solves that settle the zone node sets
     above_x: tuple[float, float] = bounded(-1e9, 1e9, length=2)  # zone 1 x range [ft]
     above_z: float = bounded(0.0, 282152.0)  # zone 1: z >= above_z [ft]
     below_x: tuple[float, float] = bounded(-1e9, 1e9, length=2)  # zone 2 x range [ft]

@@ -102,22 +102,9 @@ FD_REL_STEP_HESS = _EPS ** (1.0 / 4.0)
 """Default relative step when differencing a finite-difference Jacobian (about 1.2e-4)."""
 
 _OPTIONAL_CALLABLES = (
-    "dynamics_point",
-    "terminal_cost",
-    "dynamics_jac",
-    "dynamics_hess",
-    "stage_cost_grad",
-    "stage_cost_hess",
-    "terminal_cost_grad",
-    "terminal_cost_hess",
-    "ineq",
-    "ineq_jac",
-    "ineq_hess",
-    "eq",
-    "eq_jac",
-    "terminal_eq",
-    "terminal_eq_jac",
-    "in_domain",
+    "dynamics_point", "terminal_cost", "dynamics_jac", "dynamics_hess", "stage_cost_grad",
+    "stage_cost_hess", "terminal_cost_grad", "terminal_cost_hess", "ineq", "ineq_jac", "ineq_hess",
+    "eq", "eq_jac", "terminal_eq", "terminal_eq_jac", "in_domain", "feedback_rollout",
 )
 
 
@@ -163,6 +150,11 @@ class Problem:
         a trajectory that fails it.
     name:
         Label used in messages.
+    feedback_rollout:
+        Optional fast (compiled) forward pass of a line-search trial,
+        ``(X, U, ku, Ku, step, Xn, Un) -> j``: fills ``Xn[:j+1]``, ``Un[:j]`` with
+        ``Un[k] = U[k] + step ku[k] + Ku[k] (Xn[k] - X[k])``, ``Xn[k+1] = f(Xn[k], Un[k], k)``
+        and returns ``j``; the solver steps nodes ``j ..`` itself, so it may stop anywhere.
     ineq_names, eq_names, terminal_eq_names:
         Optional labels of the rows of ``ineq``, ``eq`` and ``terminal_eq``
         (used in messages, e.g. "infeasible: constraint ``name`` stays
@@ -193,6 +185,7 @@ class Problem:
     ineq_names: Sequence[str] | None = None
     eq_names: Sequence[str] | None = None
     terminal_eq_names: Sequence[str] | None = None
+    feedback_rollout: Callable[..., int] | None = None
 
     def __post_init__(self) -> None:
         x0 = np.array(self.x0, dtype=float)
@@ -268,7 +261,7 @@ def check_problem(problem: Problem, U: ArrayLike) -> None:
     """Call each of ``problem``'s functions once at ``x0`` and check what it returns.
 
     The stage functions get two rows (nodes 0 and 1, both at ``x0`` with the
-    first controls), the terminal ones ``x0``. A function that returns the
+    first controls ``U`` ``(N - 1, m)``), the terminal ones ``x0``. A function that returns the
     wrong shape (or the wrong number of arrays) raises a one-line
     :class:`~hvtfc.errors.InputError` naming it and what it must return, before
     the solver reshapes anything. Exceptions the functions raise themselves
@@ -330,8 +323,8 @@ def infeasibility(problem: Problem, c: ArrayLike, h: ArrayLike, hf: ArrayLike,
 
     ``c (K, p)``, ``h (K, q)`` and ``hf (r,)`` are the inequality, stage-equality and
     terminal-equality values at the returned point; an inequality counts as
-    violated above ``ineq_tol``, an equality when ``|h| > eq_tol``. Y is in the
-    constraint's own (possibly scaled) unit, as the problem returns it.
+    violated above ``ineq_tol``, an equality when ``|h|`` is above ``eq_tol`` (both in the
+    constraint's own, possibly scaled, unit); ``problem``'s names label X, Y is in that unit.
     """
     worst: tuple[float, str] | None = None
     c, h, hf = (np.asarray(a, dtype=float) for a in (c, h, hf))
@@ -428,8 +421,15 @@ def rollout(problem: Problem, U: ArrayLike) -> Array:
         raise InputError(f"U must have shape (N-1, m) = ({problem.N - 1}, m), got {U.shape}")
     X = np.empty((problem.N, problem.n))
     X[0] = problem.x0
+    start = 0
+    if problem.feedback_rollout is not None:  # the fast forward pass with zero gains: u = U
+        K, m = U.shape
+        ref = np.zeros((K + 1, problem.n))
+        ref[0] = problem.x0  # (the rollout starts from the reference's first state)
+        start = int(problem.feedback_rollout(ref, U, np.zeros((K, m)), np.zeros((K, m, problem.n)), 0.0,
+                                             X, np.empty_like(U)))
     point = problem.dynamics_point
-    for k in range(problem.N - 1):
+    for k in range(start, problem.N - 1):
         if point is not None:
             X[k + 1] = point(X[k], U[k], k)
         else:

@@ -36,8 +36,10 @@ import numpy as np
 from hvtfc._memory import check_fits
 from hvtfc.dynamics import IALPHA, IV, IX, IZ, Dynamics, dynamics_from_config
 from hvtfc.errors import DomainError, InputError
-from hvtfc.ocp.dpip import Options, Result, solve
+from hvtfc.ocp.compiled import CompiledStep
+from hvtfc.ocp.dpip import Options, Result, WarmStart, solve
 from hvtfc.ocp.problem import (
+    FD_REL_STEP_JAC,
     LastBatchMemo,
     Problem,
     control_box_constraint,
@@ -45,9 +47,10 @@ from hvtfc.ocp.problem import (
     rollout,
     stack_constraints,
 )
+from hvtfc.thesis import constraint_rows as cr
+from hvtfc.thesis.constraint_rows import INACTIVE, INEQ_NAMES
 from hvtfc.thesis.costs import control_cost, tracking_cost
 from hvtfc.thesis.flyable import (
-    SCALE_RATE,
     Sampler,
     at_points,
     between_constraint,
@@ -57,50 +60,6 @@ from hvtfc.thesis.flyable import (
     with_rate_penalty,
 )
 from hvtfc.thesis.zones import deepest_incursion, zone_masks, zones_from_config
-
-SCALE_FT = 1.0e4  # no-fly constraints [ft] -> O(1)
-SCALE_RAD = 0.1  # alpha constraints [rad] -> O(1)
-SCALE_MACH = 1.0
-SCALE_R = 10.0  # temperature constraint [R] -> O(1)
-INACTIVE = -1.0  # value of a switched-off constraint (DPIP convention)
-
-
-@dataclass(frozen=True)
-class IneqRow:
-    """One inequality row of a thesis problem, as the artifact names it.
-
-    Attributes:
-        name: the constraint and side, in the solution tables' limit-column names
-            (``alpha_max``, ``no_fly_zone1_z_min``, ``t_max_max``); a row at the
-            ``j``-th between-node point of each interval ends in ``_between{j}``.
-        unit: the unit of the constrained quantity (``ft``, ``rad``, ``1``, ``R``, ``rad/s``).
-        scale: that unit per solver unit: the row's value ``g`` times ``scale`` is
-            the excess over the limit in ``unit`` (ft by 10⁴, rad by 0.1, R by 10).
-    """
-
-    name: str
-    unit: str
-    scale: float
-
-
-_ELEVON_ROWS = (IneqRow("elevon_max", "rad", 1.0), IneqRow("elevon_min", "rad", 1.0))
-_ALPHA_ROWS = (IneqRow("alpha_max", "rad", SCALE_RAD), IneqRow("alpha_min", "rad", SCALE_RAD))
-_TRIM_DOMAIN_ROWS = (*_ALPHA_ROWS, IneqRow("mach_max", "1", SCALE_MACH), IneqRow("mach_min", "1", SCALE_MACH))
-_TEMPERATURE_ROWS = (IneqRow("t_max_max", "R", SCALE_R),)
-_RATE_ROWS = (IneqRow("elevon_rate_max", "rad/s", SCALE_RATE), IneqRow("elevon_rate_min", "rad/s", SCALE_RATE))
-
-
-def _zone_rows(cfg) -> tuple[IneqRow, ...]:
-    return tuple(IneqRow(f"no_fly_zone{i + 1}_z_{'min' if zone.side == 'floor' else 'max'}", "ft", SCALE_FT)
-                 for i, zone in enumerate(zones_from_config(cfg)))
-
-
-def _between_rows(rows: tuple[IneqRow, ...], setup) -> tuple[IneqRow, ...]:
-    """The rows of a node constraint at the between-node points, point by point (as they are stacked)."""
-    if setup.sampler is None or setup.sampler.size == 0:
-        return ()
-    return tuple(IneqRow(f"{r.name}_between{j}", r.unit, r.scale)
-                 for j in range(1, setup.sampler.size + 1) for r in rows)
 
 
 @dataclass(frozen=True)
@@ -120,8 +79,7 @@ class OCP:
             (:mod:`hvtfc.thesis.flyable`).
         sampler: the between-node points the path constraints also hold at (none for ``thesis``).
         between_zones: for flyable OCP 2, the between-node zone masks ``(2, N − 1, S)``.
-        ineq_rows: the problem's inequality rows in order (:class:`IneqRow`; empty
-            when unknown, as for a user problem's added bounds).
+        ineq_rows: its inequality rows (:class:`~hvtfc.thesis.constraint_rows.IneqRow`), empty if unknown.
     """
 
     number: int
@@ -135,22 +93,26 @@ class OCP:
     variant: str = "thesis"
     sampler: Sampler | None = None
     between_zones: np.ndarray | None = None
-    ineq_rows: tuple[IneqRow, ...] = ()
+    ineq_rows: tuple[cr.IneqRow, ...] = ()
 
 
 def _section(cfg, number: int):
     return {1: cfg.ocp1, 2: cfg.ocp2, 3: cfg.ocp3}[number]
 
 
-def _rk4_pair(dyn: Dynamics, dt: float):
+def _rk4_pair(dyn: Dynamics, dt: float, fast: CompiledStep | None = None):
     """The discrete dynamics and its Jacobians, each behind a :class:`LastBatchMemo`.
 
     One DPIP iteration asks for the RK4 step and its Jacobians at the same
     nodes several times (the dynamics, then every next-state constraint);
-    the memos compute each batch once.
+    the memos compute each batch once. With ``fast`` (the Mach TFC model) the
+    batches run in compiled code (:class:`~hvtfc.ocp.compiled.CompiledStep`).
     """
-    step = LastBatchMemo(lambda X, U: dyn.rk4_step(X, U, dt))
-    jac = LastBatchMemo(lambda X, U: dyn.rk4_step(X, U, dt, jacobian=True)[1:])
+    if fast is not None:
+        step, jac = LastBatchMemo(fast.step), LastBatchMemo(fast.jacobians)
+    else:
+        step = LastBatchMemo(lambda X, U: dyn.rk4_step(X, U, dt))
+        jac = LastBatchMemo(lambda X, U: dyn.rk4_step(X, U, dt, jacobian=True)[1:])
 
     def f(X, U, k):
         return step(X, U)
@@ -161,13 +123,23 @@ def _rk4_pair(dyn: Dynamics, dt: float):
     return f, f_jac
 
 
-def _rk4_point(dyn: Dynamics, dt: float):
+def _rk4_point(dyn: Dynamics, dt: float, fast: CompiledStep | None = None):
     """The RK4 step of one state ``(n,)`` with its control ``(1,)``: the rollouts' single-point kernel."""
+    if fast is not None:
+        return lambda x, u, k: fast.point(x, u)
 
     def f_point(x, u, k):
         return dyn.step_one(x, float(u[0]), dt)
 
     return f_point
+
+
+def _compiled_terms(fast: CompiledStep | None, setup) -> dict:
+    """The problem's compiled forward pass and second partials, when its step is the plain compiled RK4."""
+    if fast is None or setup.x0.size != setup.dyn.n:  # none for OCP 1's rate-augmented state
+        return {}
+    return {"feedback_rollout": fast.rollout,
+            "dynamics_hess": lambda X, U, k: fast.hessians(X, U, FD_REL_STEP_JAC)}
 
 
 def _mach_and_grad(dyn: Dynamics, X):
@@ -185,17 +157,17 @@ def _trim_domain_constraint(cfg, dyn: Dynamics):
     def c(X, j):
         mach, _, _ = _mach_and_grad(dyn, X)
         a = X[:, IALPHA]
-        return np.stack([(a - a_hi) / SCALE_RAD, (a_lo - a) / SCALE_RAD,
-                         (mach - m_hi) / SCALE_MACH, (m_lo - mach) / SCALE_MACH], axis=1)
+        return np.stack([(a - a_hi) / cr.SCALE_RAD, (a_lo - a) / cr.SCALE_RAD,
+                         (mach - m_hi) / cr.SCALE_MACH, (m_lo - mach) / cr.SCALE_MACH], axis=1)
 
     def c_jac(X, j):
         r = X.shape[0]
         out = np.zeros((r, 4, n))
         _, dmdz, dmdv = _mach_and_grad(dyn, X)
-        out[:, 0, IALPHA] = 1.0 / SCALE_RAD
-        out[:, 1, IALPHA] = -1.0 / SCALE_RAD
-        out[:, 2, IZ], out[:, 2, IV] = dmdz / SCALE_MACH, dmdv / SCALE_MACH
-        out[:, 3, IZ], out[:, 3, IV] = -dmdz / SCALE_MACH, -dmdv / SCALE_MACH
+        out[:, 0, IALPHA] = 1.0 / cr.SCALE_RAD
+        out[:, 1, IALPHA] = -1.0 / cr.SCALE_RAD
+        out[:, 2, IZ], out[:, 2, IV] = dmdz / cr.SCALE_MACH, dmdv / cr.SCALE_MACH
+        out[:, 3, IZ], out[:, 3, IV] = -dmdz / cr.SCALE_MACH, -dmdv / cr.SCALE_MACH
         return out
 
     return c, c_jac
@@ -212,14 +184,14 @@ def _zone_constraint(cfg, n: int, zones: np.ndarray):
 
     def c(X, *j):
         j = tuple(np.asarray(a) for a in j)
-        return np.stack([np.where(zones[(i, *j)], zone.margin(X[:, IZ]) / SCALE_FT, INACTIVE)
+        return np.stack([np.where(zones[(i, *j)], zone.margin(X[:, IZ]) / cr.SCALE_FT, INACTIVE)
                          for i, zone in enumerate(geometry)], axis=1)
 
     def c_jac(X, *j):
         j = tuple(np.asarray(a) for a in j)
         out = np.zeros((X.shape[0], len(geometry), X.shape[1]))
         for i, zone in enumerate(geometry):
-            out[:, i, IZ] = np.where(zones[(i, *j)], zone.dmargin_dz / SCALE_FT, 0.0)
+            out[:, i, IZ] = np.where(zones[(i, *j)], zone.dmargin_dz / cr.SCALE_FT, 0.0)
         return out
 
     return c, c_jac
@@ -238,13 +210,13 @@ def _temperature_constraint(cfg, dyn: Dynamics):
 
     def c(X, j):
         r = dyn.aero.trimmed(X[:, IZ], X[:, IV], X[:, IALPHA])
-        return ((np.asarray(r["t_max"]) - limit) / SCALE_R).reshape(-1, 1)
+        return ((np.asarray(r["t_max"]) - limit) / cr.SCALE_R).reshape(-1, 1)
 
     def c_jac(X, j):
         r = dyn.aero.trimmed(X[:, IZ], X[:, IV], X[:, IALPHA], derivatives=True)
         jt = np.asarray(r.jac["t_max"])  # d/d(altitude, velocity, alpha)
         out = np.zeros((X.shape[0], 1, n))
-        out[:, 0, IZ], out[:, 0, IV], out[:, 0, IALPHA] = jt[0] / SCALE_R, jt[1] / SCALE_R, jt[2] / SCALE_R
+        out[:, 0, IZ], out[:, 0, IV], out[:, 0, IALPHA] = jt[0] / cr.SCALE_R, jt[1] / cr.SCALE_R, jt[2] / cr.SCALE_R
         return out
 
     return c, c_jac
@@ -282,11 +254,11 @@ def _alpha_constraint(cfg):
 
     def ca(X, j):
         a = X[:, IALPHA]
-        return np.stack([(a - a_hi) / SCALE_RAD, (a_lo - a) / SCALE_RAD], axis=1)
+        return np.stack([(a - a_hi) / cr.SCALE_RAD, (a_lo - a) / cr.SCALE_RAD], axis=1)
 
     def ca_jac(X, j):
         out = np.zeros((X.shape[0], 2, X.shape[1]))
-        out[:, 0, IALPHA], out[:, 1, IALPHA] = 1.0 / SCALE_RAD, -1.0 / SCALE_RAD
+        out[:, 0, IALPHA], out[:, 1, IALPHA] = 1.0 / cr.SCALE_RAD, -1.0 / cr.SCALE_RAD
         return out
 
     return ca, ca_jac
@@ -331,7 +303,7 @@ def _ocp1(cfg, aero, setup: _Setup, zones):
         control_box_constraint(lim[0], lim[1], 1), next_state_constraint(ca, f, ca_jac, f_jac),
         *_at_points(ca, ca_jac, setup), *rate,
     )
-    rows = (*_ELEVON_ROWS, *_ALPHA_ROWS, *_between_rows(_ALPHA_ROWS, setup), *(_RATE_ROWS if rate else ()))
+    rows = (*cr.ELEVON_ROWS, *cr.ALPHA_ROWS, *cr.between_rows(cr.ALPHA_ROWS, setup.sampler), *(cr.RATE_ROWS if rate else ()))
     return cost, g, g_jac, u0, None, setup, rows
 
 
@@ -342,19 +314,19 @@ def _ocp2(cfg, aero, setup: _Setup, zones):
     u0 = np.zeros((s.nodes - 1, 1))
     if zones is None:
         flight = Problem(x0=setup.x0, N=s.nodes, dynamics=f, stage_cost=cost["stage_cost"],
-                         dynamics_point=_rk4_point(setup.dyn, setup.dt))
+                         dynamics_point=setup.f_point)
         X = rollout(flight, u0)
         zones = zone_masks(cfg, X[:, IX]) if setup.fly is None else flyable_masks(cfg, setup.sampler, X, u0)
     node_zones, between = (zones, None) if setup.fly is None else zones
     zc, zc_jac = _zone_constraint(cfg, setup.dyn.n, node_zones)
     dc, dc_jac = _trim_domain_constraint(cfg, setup.dyn)
     pairs = [next_state_constraint(zc, f, zc_jac, f_jac), next_state_constraint(dc, f, dc_jac, f_jac)]
-    zone_rows = _zone_rows(cfg)
-    rows = (*zone_rows, *_TRIM_DOMAIN_ROWS)
+    zrows = cr.zone_rows(cfg)
+    rows = (*zrows, *cr.TRIM_DOMAIN_ROWS)
     if setup.sampler is not None and setup.sampler.size:
         bz, bz_jac = _zone_constraint(cfg, setup.dyn.n, between)
         pairs += [between_constraint(bz, bz_jac, setup.sampler), *_at_points(dc, dc_jac, setup)]
-        rows += (*_between_rows(zone_rows, setup), *_between_rows(_TRIM_DOMAIN_ROWS, setup))
+        rows += (*cr.between_rows(zrows, setup.sampler), *cr.between_rows(cr.TRIM_DOMAIN_ROWS, setup.sampler))
     g, g_jac = stack_constraints(*pairs)
     return cost, g, g_jac, u0, (np.asarray(node_zones), between), setup, rows
 
@@ -367,25 +339,17 @@ def _ocp3(cfg, aero, setup: _Setup, zones):
     g, g_jac = stack_constraints(next_state_constraint(tc, f, tc_jac, f_jac),
                                  next_state_constraint(dc, f, dc_jac, f_jac),
                                  *_at_points(tc, tc_jac, setup), *_at_points(dc, dc_jac, setup))
-    rows = (*_TEMPERATURE_ROWS, *_TRIM_DOMAIN_ROWS, *_between_rows(_TEMPERATURE_ROWS, setup),
-            *_between_rows(_TRIM_DOMAIN_ROWS, setup))
+    rows = (*cr.TEMPERATURE_ROWS, *cr.TRIM_DOMAIN_ROWS, *cr.between_rows(cr.TEMPERATURE_ROWS, setup.sampler),
+            *cr.between_rows(cr.TRIM_DOMAIN_ROWS, setup.sampler))
     return control_cost(s.weight, setup.dt), g, g_jac, np.zeros((s.nodes - 1, 1)), None, setup, rows
 
 
 #: Per problem: the equations of motion it flies and its builder.
 PROBLEMS = {1: ("full-state", _ocp1), 2: ("zero-moment", _ocp2), 3: ("zero-moment", _ocp3)}
 
-_DOMAIN_ROWS = ("alpha <= max [0.1 rad]", "alpha >= min [0.1 rad]", "Mach <= max", "Mach >= min")
-#: Per problem: the labels of its inequality rows, in the scaled units the solver sees (messages only).
-INEQ_NAMES = {
-    1: ("elevon <= max [rad]", "elevon >= min [rad]", "alpha <= max [0.1 rad]", "alpha >= min [0.1 rad]"),
-    2: ("no-fly zone 1: z above its floor [1e4 ft]", "no-fly zone 2: z below its ceiling [1e4 ft]", *_DOMAIN_ROWS),
-    3: ("T_max <= T_limit [10 R]", *_DOMAIN_ROWS),
-}
-
 
 def build_ocp(number: int, cfg, aero, *, zones=None, hessian: str | None = None,
-              max_iter: int | None = None, variant: str = "thesis") -> OCP:
+              max_iter: int | None = None, variant: str = "thesis", compiled: bool = True) -> OCP:
     """OCP ``number`` (1, 2 or 3) with aerodynamics ``aero``, every parameter from ``cfg``.
 
     Args:
@@ -397,6 +361,9 @@ def build_ocp(number: int, cfg, aero, *, zones=None, hessian: str | None = None,
         hessian: ``full`` or ``gauss-newton`` (default: the config's ``hessian``, or
             ``hessian_direct`` for a model differentiated numerically, the panel model).
         max_iter: DPIP iteration limit (default: the config's).
+        compiled: with the Mach TFC model, step, Jacobians, second partials and
+            the line search's rollouts in compiled code (:mod:`hvtfc.ocp.compiled`);
+            False: the array path throughout (the reference they are tested against).
     """
     if number not in PROBLEMS:
         raise InputError(f"problem {number!r} is unknown; allowed: 1, 2, 3")
@@ -406,16 +373,19 @@ def build_ocp(number: int, cfg, aero, *, zones=None, hessian: str | None = None,
     dt = s.tf / (s.nodes - 1)
     start = np.asarray(cfg.simulation.start, dtype=float)
     x0 = start[:dyn.n]
-    f, f_jac = _rk4_pair(dyn, dt)
+    fast = CompiledStep.for_model(dyn, dt) if compiled else None
+    f, f_jac = _rk4_pair(dyn, dt, fast)
     fly = variant_settings(cfg, number, variant)
     sampler = None if fly is None else Sampler(dyn, dt, fly.between, fly.samples)
     if sampler is not None and sampler.size:  # the step from the stages the points use (computed once)
         f, f_jac = (lambda X, U, k: sampler.step(X, U)), (lambda X, U, k: sampler.step_jacobians(X, U))
-    setup = _Setup(dyn, np.linspace(0.0, s.tf, s.nodes), dt, x0, f, f_jac, _rk4_point(dyn, dt), fly, sampler)
+        fast = None
+    setup = _Setup(dyn, np.linspace(0.0, s.tf, s.nodes), dt, x0, f, f_jac, _rk4_point(dyn, dt, fast), fly, sampler)
     cost, g, g_jac, u0, zones, setup, rows = builder(cfg, aero, setup, zones)
     problem = Problem(x0=setup.x0, N=s.nodes, dynamics=setup.f, dynamics_jac=setup.f_jac, ineq=g, ineq_jac=g_jac,
                       in_domain=_in_domain(dyn), name=f"OCP {number}", dynamics_point=setup.f_point,
-                      ineq_names=INEQ_NAMES[number] if fly is None else None, **cost)
+                      ineq_names=INEQ_NAMES[number] if fly is None else None, **cost,
+                      **_compiled_terms(fast, setup))
     node_zones, between = zones if zones is not None else (None, None)
     return OCP(number, dyn, problem, setup.times, dt, u0, _options(cfg, number, hessian, max_iter, aero),
                zones=node_zones, variant=variant, sampler=sampler, between_zones=between, ineq_rows=rows)
@@ -444,11 +414,8 @@ class OCPSolution:
             key says which: ``alpha_rad``, ``elevon_rad``, ``mach``, ``no_fly_ft``,
             ``temperature_R``); 0 where met.
         variant: ``thesis`` or ``flyable`` (:mod:`hvtfc.thesis.flyable`).
-        history: the DPIP histories of every solve, one after the other (``cost``,
-            ``violation``, ``du``, ``kkt_error``, ``mu``, ``step``, and
-            ``ineq_violation`` ``(iterations, p)`` per inequality row, scaled).
-        ineq_rows: the inequality rows (:class:`IneqRow`) of ``result.s`` and
-            ``history["ineq_violation"]``'s columns (empty when unknown).
+        history: every solve's DPIP history, one after the other (``ineq_violation`` per row).
+        ineq_rows: the rows (:class:`~hvtfc.thesis.constraint_rows.IneqRow`) of ``result.s``, empty if unknown.
     """
 
     number: int
@@ -467,13 +434,17 @@ class OCPSolution:
     variant: str = "thesis"
     stop_rule: str | None = None
     kkt_error: float = float("nan")
-    ineq_rows: tuple[IneqRow, ...] = ()
+    ineq_rows: tuple[cr.IneqRow, ...] = ()
 
 
 def constraint_violations(cfg, number: int, dyn: Dynamics, X: np.ndarray, U: np.ndarray) -> dict[str, float]:
     """Worst violation of each constraint at the nodes after the first, in ft, rad or R (0 when met).
 
     No-fly zones are evaluated on the trajectory's own x positions.
+
+    Args:
+        cfg, number, dyn: the loaded config, the problem (1, 2 or 3) and its Dynamics.
+        X, U: node states ``(N, n)`` [ft, ft, rad, rad, ft/s(, rad/s)], held controls ``(N−1, 1)``.
     """
     out = {}
     if number == 1:
@@ -498,7 +469,10 @@ def constraint_violations(cfg, number: int, dyn: Dynamics, X: np.ndarray, U: np.
 
 
 def ocp_cost(cfg, number: int, times: np.ndarray, X: np.ndarray, U: np.ndarray) -> float:
-    """The problem's cost by docs/model.md §10's quadrature from node states and held controls."""
+    """The problem's cost by docs/model.md §10's quadrature from node states and held controls.
+
+    ``cfg``, ``number``, ``X``, ``U`` as in :func:`constraint_violations`; node ``times`` ``(N,)`` [s].
+    """
     s = _section(cfg, number)
     dt = np.diff(times)
     if number == 1:
@@ -523,6 +497,61 @@ def _same_zones(ocp: OCP, zones) -> bool:
     return bool(np.array_equal(zones[0], ocp.zones) and np.array_equal(zones[1], ocp.between_zones))
 
 
+@dataclass(frozen=True)
+class _Solved:
+    ocp: OCP
+    result: Result
+
+
+def _solve_settling_zones(number, cfg, aero, ocp: OCP, progress, max_outer: int, build: dict):
+    """DPIP on ``ocp``; for OCP 2 re-solved, warm, until its zone node sets are its own trajectory's.
+
+    OCP 2's first solve, from the zones of the initial flight, goes only to
+    ``ocp2.zone_search_tol``: its zones are re-evaluated on that solution,
+    and every later solve goes to ``kkt_tol``: the same problem finished from
+    where it stopped (controls, duals, slacks and barrier), or the problem
+    with the new zones from the previous controls alone (measured: warm duals
+    and a small barrier there end in a failed line search, the new zone
+    nodes starting infeasible). Returns (the last problem with its
+    result, the number of solves, whether the zones settled, the histories).
+    """
+    search = number == 2 and cfg.ocp2.zone_search_tol > ocp.options.kkt_tol
+    warm, outer, histories, settled = None, 0, [], True
+    while True:
+        outer += 1
+        opts = ocp.options
+        if search:
+            opts = dataclasses.replace(opts, kkt_tol=cfg.ocp2.zone_search_tol)
+        if progress is not None:  # the phase in words; no fraction of the iteration limit (issue 15.11)
+            phase = f"re-solve {outer - 1} (zones changed), " if outer > 1 else ""
+            opts = dataclasses.replace(
+                opts, callback=lambda info, ph=phase: progress(
+                    f"OCP {number} ({aero.name}) {ph}iteration {info.iteration}", 0.0
+                )
+            )
+        try:
+            res = solve(ocp.problem, ocp.u0 if warm is None else None, opts, warm=warm)
+        except DomainError as exc:
+            raise DomainError(f"OCP {number}: the initial flight leaves the model's domain: {exc}") from None
+        histories.append(res.history)
+        if number != 2 or not res.converged:
+            break
+        new_zones = _zones_of(cfg, ocp, res.X, res.U)
+        same = _same_zones(ocp, new_zones)
+        if same and not search:
+            break
+        if outer >= max_outer:
+            settled = same
+            break
+        # the same problem goes on from where it stopped; a problem with new zones starts
+        # from the controls alone (its new zone nodes start infeasible, and need the barrier's room)
+        warm = WarmStart.from_result(res) if same else WarmStart(U=res.U)
+        search = False  # (a warm start below the loose solve's barrier floor would raise the barrier)
+        if not same:
+            ocp = build_ocp(number, cfg, aero, zones=new_zones, **build)
+    return _Solved(ocp, res), outer, settled, histories
+
+
 def solve_ocp(number: int, cfg, aero, *, hessian: str | None = None, max_iter: int | None = None,
               max_outer: int = 6, progress=None, variant: str = "thesis") -> OCPSolution:
     """Solve OCP ``number`` with DPIP; OCP 2 re-solves until its zone node sets settle.
@@ -532,43 +561,22 @@ def solve_ocp(number: int, cfg, aero, *, hessian: str | None = None, max_iter: i
     the zones its own trajectory passes through). ``variant`` is ``thesis``
     or ``flyable`` (:func:`build_ocp`); the returned states are the model's
     (OCP 1's carried previous elevon is dropped).
+
+    Args:
+        number, cfg, aero: the problem (1, 2 or 3), the loaded config, the aero model it uses.
+        hessian, max_iter: ``full``, ``gauss-newton`` or None; DPIP's iteration limit or None.
+        max_outer, progress: the most OCP 2 zone re-solves; ``progress(text, fraction)`` or None.
     """
     t0 = time.perf_counter()
     nodes = _section(cfg, number).nodes  # DPIP holds about 8 KB per node (Jacobians, Hessians, gains)
     check_fits(f"config ocp{number}.nodes = {nodes}", 8e3 * nodes, "use fewer nodes")
     ocp = build_ocp(number, cfg, aero, hessian=hessian, max_iter=max_iter, variant=variant)
     uncontrolled = rollout(ocp.problem, ocp.u0)
-    u_start = ocp.u0
-    outer = 0
-    histories = []
-    settled = True
-    while True:
-        outer += 1
-        opts = ocp.options
-        if progress is not None:  # the phase in words; no fraction of the iteration limit (issue 15.11)
-            phase = f"re-solve {outer - 1} (zones changed), " if outer > 1 else ""
-            opts = dataclasses.replace(
-                opts, callback=lambda info, ph=phase: progress(
-                    f"OCP {number} ({aero.name}) {ph}iteration {info.iteration}", 0.0
-                )
-            )
-        try:
-            res = solve(ocp.problem, u_start, opts)
-        except DomainError as exc:
-            raise DomainError(f"OCP {number}: the initial flight leaves the model's domain: {exc}") from None
-        histories.append(res.history)
-        if number != 2 or not res.converged:
-            break
-        new_zones = _zones_of(cfg, ocp, res.X, res.U)
-        if _same_zones(ocp, new_zones):
-            break
-        if outer >= max_outer:
-            settled = False
-            break
-        ocp = build_ocp(number, cfg, aero, zones=new_zones, hessian=hessian, max_iter=max_iter, variant=variant)
-        # warm start from the previous controls (a small barrier start fails here:
-        # the changed zone nodes start infeasible and need the barrier's room)
-        u_start = res.U
+    res, outer, settled, histories = _solve_settling_zones(number, cfg, aero, ocp, progress, max_outer,
+                                                           {"hessian": hessian, "max_iter": max_iter,
+                                                            "variant": variant})
+    ocp = res.ocp
+    res = res.result
     elapsed = time.perf_counter() - t0
     if res.X.shape[1] > ocp.dynamics.n:
         res = dataclasses.replace(res, X=res.X[:, :ocp.dynamics.n])
