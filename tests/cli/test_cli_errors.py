@@ -191,7 +191,7 @@ BAD_CONFIGS = {
                      ["'mesh.full_state' = 1", "[2, 200]"]),
     "negative mass": (_smoke("mass = 300.0 ", "mass = -5.0 "), ["'vehicle.mass' = -5.0", "[0, 1e+09]"]),
     "not finite": (_smoke("gamma = 1.4 ", "gamma = nan "), ["'constants.gamma' = nan"]),
-    "bad choice": (_smoke('hessian = "full"   ', 'hessian = "exact"   '),
+    "bad choice": (_smoke('hessian = "gauss-newton"     # DPIP', 'hessian = "exact"     # DPIP'),
                    ["'ocp1.hessian' = 'exact'", "full, gauss-newton"]),
     "list length": (_smoke("mach = [3.0, 7.0]", "mach = [3.0]"), ["'domains.mach'", "a list of 2 values"]),
     "list element": (_smoke("basis = [6, 6, 6]", 'basis = [6, "six", 6]'), ["'tfc.basis[1]' = 'six'"]),
