@@ -40,11 +40,15 @@ RETIRED = {
 PATTERN = re.compile("|".join(f"(?:{p})" for p in RETIRED), re.MULTILINE)
 
 
+#: folders the docs build writes (git-ignored, rebuilt from the sources this test reads)
+_GENERATED = ("_build", "generated", "auto_examples")
+
+
 def _sources() -> list[Path]:
     files = [*PACKAGE.rglob("*.py"), *(PACKAGE / "configs").glob("*.toml"), REPO / "README.md", REPO / "Makefile"]
     for folder in ("docs", "examples", "benchmarks", "tests"):
         files += [p for p in (REPO / folder).rglob("*") if p.suffix in (".py", ".md", ".rst", ".toml")
-                  and "_build" not in p.parts and p != Path(__file__).resolve()]
+                  and not set(_GENERATED) & set(p.parts) and p != Path(__file__).resolve()]
     return sorted(files)
 
 
