@@ -163,7 +163,7 @@ def test_dispersion_samples_match_the_whole_batch_s_draws(smoke_cfg):
 def test_mesh_plan_cuts_within_the_budget_and_covers_every_node():
     from hvtfc.surrogates.mesh_chunks import plan, working_bytes
 
-    shapes = {"full": (30, 30, 30), "trim": (30, 30), "four": (30, 30, 30, 30)}
+    shapes = {"full": (30, 30, 30), "trimmed": (30, 30), "four": (30, 30, 30, 30)}
     # the full mesh needs 6.5 MB (240 B a point); the four-input one 64 MB (26 MB of values, one 38 MB slab)
     for budget, kind, count in ((2e6, "full", 4), (5e7, "four", 3)):  # 9 and 14 of the 30 nodes fit
         chunks = plan(shapes, budget)
@@ -176,19 +176,19 @@ def test_mesh_plan_cuts_within_the_budget_and_covers_every_node():
     # a budget below one node's needs: one-node chunks
     assert [c for c in plan(shapes, 1e6) if c[0] == "four"] == [("four", i, i + 1) for i in range(30)]
     assert len([c for c in plan(shapes, 1e12, min_chunks=4) if c[0] == "four"]) == 4
-    assert [c for c in plan(shapes, 1e12) if c[0] == "trim"] == [("trim", 0, 30)]
+    assert [c for c in plan(shapes, 1e12) if c[0] == "trimmed"] == [("trimmed", 0, 30)]
 
 
 def test_meshes_in_chunks_on_two_workers_are_the_in_process_meshes_bit_for_bit(smoke_cfg):
     from hvtfc.surrogates import mesh_chunks, meshes
 
     m = smoke_cfg.mesh
-    sizes = {"full": m.full_state, "trim": m.zero_moment, "four": m.four_input}
+    sizes = {"full": m.full_state, "trimmed": m.trimmed, "four": m.four_input}
     whole = meshes.build_all(smoke_cfg, meshes.cgl_axes, sizes)
     axes = {k: meshes.cgl_axes(smoke_cfg, k, n) for k, n in sizes.items()}
     chunked = mesh_chunks.build(smoke_cfg, axes, Executor(dask=True, workers=2), 1e6, min_chunks=3)
     here = mesh_chunks.build(smoke_cfg, axes, Executor(), 1e6, min_chunks=5)
-    assert list(chunked) == list(whole) == ["full", "trim", "four"]
+    assert list(chunked) == list(whole) == ["full", "trimmed", "four"]
     for kind in whole:
         assert list(chunked[kind]["values"]) == list(whole[kind]["values"])
         for name, v in whole[kind]["values"].items():
@@ -198,7 +198,7 @@ def test_meshes_in_chunks_on_two_workers_are_the_in_process_meshes_bit_for_bit(s
 
 def _same_mesh(a, b):
     assert a.key == b.key  # where it ran is not part of the key
-    for kind in ("full", "trim", "four"):
+    for kind in ("full", "trimmed", "four"):
         assert sorted(a.group(kind)) == sorted(b.group(kind))
         for name, v in a.group(kind).items():
             np.testing.assert_array_equal(b.group(kind)[name], v, err_msg=f"{kind}/{name}")

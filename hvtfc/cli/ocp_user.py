@@ -9,7 +9,7 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-from hvtfc.cli.common import config, console, info, print_json, state, table
+from hvtfc.cli.common import config, console, info, print_json, state, table, write_json_output
 from hvtfc.errors import InputError
 
 #: the solve-ocp options that make a user problem
@@ -53,7 +53,20 @@ def _bounds(text: str | None) -> dict[str, tuple[float | None, float | None]]:
 
 
 def build_spec(preset: int, start, tf, nodes, target, bound, settings, guess):
-    """The :class:`~hvtfc.thesis.spec.ProblemSpec` the options describe."""
+    """The :class:`~hvtfc.thesis.spec.ProblemSpec` the options describe.
+
+    Args:
+        preset: the thesis problem it starts from, 1, 2 or 3.
+        start: ``--start``, the start state ``x,z,θ,α,v[,Q]`` [ft, ft, rad, rad, ft/s, rad/s]
+            (None: the config's simulation start).
+        tf: ``--tf``, the horizon [s] (None: the preset's).
+        nodes: ``--nodes``, the node count (None: the preset's).
+        target: ``--target``, final-state targets ``name=value,...`` in the states' units
+            (z [ft], v [ft/s], alpha [rad], ...).
+        bound: ``--bound``, path limits ``name=LO:HI,...`` in the states' units (or mach [-]).
+        settings: ``--set``, keys of the preset's config section ``name=value,...``.
+        guess: ``--guess``, a CSV or HDF5 table of initial controls (None: the preset's guess).
+    """
     from hvtfc.cli.simulate_cmd import _start
     from hvtfc.thesis.spec import ProblemSpec, configured
 
@@ -72,7 +85,15 @@ def build_spec(preset: int, start, tf, nodes, target, bound, settings, guess):
 
 
 def solve_user(spec, aero_name: str, hessian, output: Path | None, json_out: bool) -> None:
-    """Solve one user problem, print its summary (or JSON), write ``--output``."""
+    """Solve one user problem, print its summary (or JSON), write ``--output``.
+
+    Args:
+        spec: the problem (:func:`build_spec`).
+        aero_name: the aerodynamic model it is solved with (``"tfc"``, ``"lookup"``, ...).
+        hessian: ``"full"``, ``"gauss-newton"`` or None (the config's per problem).
+        output: the table of its nodes to write (None: none).
+        json_out: print one JSON object instead of the table.
+    """
     from hvtfc.cli.common import progress_bar
     from hvtfc.io import write_table
     from hvtfc.pipeline.aero_loading import load_aero
@@ -85,14 +106,18 @@ def solve_user(spec, aero_name: str, hessian, output: Path | None, json_out: boo
         sol = solve_problem(spec, cfg, aero, hessian=hessian)
         update("done", 1.0)
     rows, units = spec_table(spec, cfg, sol, aero)
-    if output is not None:
-        write_table(rows, output, units, unit_header=True)
-        info(f"wrote {len(rows)} nodes to {output}")
     summary = {"preset": spec.preset, "aero": aero_name, "converged": sol.converged,
                "stop_reason": sol.stop_reason, "iterations": sol.result.iterations,
                "time_s": sol.time_s, "cost": sol.result.cost, "violations": sol.violations}
+    doc = {**summary, "units": units, "nodes": rows}
+    if output is not None:  # .json: the document --json prints; .csv, .h5: the unit-labelled table
+        if output.suffix.lower() == ".json":
+            write_json_output(output, doc)
+        else:
+            write_table(rows, output, units)
+        info(f"wrote {len(rows)} nodes to {output}")
     if json_out:
-        print_json({**summary, "units": units, "nodes": rows})
+        print_json(doc)
         return
     if not state().quiet:
         worst = ", ".join(f"{k} {v:.3g}" for k, v in sol.violations.items() if v > 0) or "none"
@@ -116,7 +141,12 @@ def _solve_rows(cfg, artifact, p: int, a: str, prefix: str | None = None):
 
 
 def artifact_columns(artifact, solve: str | None) -> tuple[dict, str]:
-    """Columns of one solve (``ocp<p>/<aero>``, default the first) of a solve-ocp artifact, and its label."""
+    """Columns of one solve (``ocp<p>/<aero>``, default the first) of a solve-ocp artifact, and its label.
+
+    Args:
+        artifact: the solve-ocp artifact.
+        solve: ``--solve``, the solve's label ``ocp<p>/<aero>`` (None: the first).
+    """
     import numpy as np
 
     solves = [f"ocp{r['problem']}/{r['aero']}" for r in artifact.meta.get("table_4_2") or []]
@@ -132,14 +162,29 @@ def artifact_columns(artifact, solve: str | None) -> tuple[dict, str]:
 
 
 def export_solves(artifact, rows_4_2: list[dict], output: Path) -> list[Path]:
-    """The pipeline's solutions as tables: one file, or one per solve (``NAME.ocp<p>-<aero>.csv``) when several."""
+    """The pipeline's solutions as tables: one file, or one per solve (``NAME.ocp<p>-<aero>.csv``) when several.
+
+    A ``.json`` file is one ``hvtfc.solve-ocp/1`` document as a user problem's
+    ``--json``: the solve's Table 4.2 identity and verdict, ``units`` and the
+    ``nodes`` (the CSV's rows).
+
+    Args:
+        artifact: the solve-ocp artifact.
+        rows_4_2: its Table 4.2 rows (each with ``problem``, ``aero`` and ``variant``).
+        output: the table to write (CSV, HDF5 or JSON by its suffix).
+    """
     from hvtfc.io import write_table
 
-    solves = [(r["problem"], r["aero"], r.get("variant", "thesis")) for r in rows_4_2]
     written = []
-    for p, a, v in solves:
+    for row in rows_4_2:
+        p, a, v = row["problem"], row["aero"], row.get("variant", "thesis")
         prefix = f"ocp{p}/{a}" if v == "thesis" else f"{v}/ocp{p}/{a}"  # the solve-ocp stage's layout
         rows, units = _solve_rows(config(), artifact, p, a, prefix)
-        path = output if len(solves) == 1 else output.with_name(f"{output.stem}.ocp{p}-{a}{output.suffix}")
-        written.append(write_table(rows, path, units, unit_header=True))
+        path = output if len(rows_4_2) == 1 else output.with_name(f"{output.stem}.ocp{p}-{a}{output.suffix}")
+        if path.suffix.lower() == ".json":
+            doc = {"problem": p, "aero": a, "variant": v, "converged": row.get("converged"),
+                   "stop_reason": row.get("stop_reason"), "units": units, "nodes": rows}
+            written.append(write_json_output(path, doc, schema="solve-ocp"))
+        else:
+            written.append(write_table(rows, path, units))
     return written

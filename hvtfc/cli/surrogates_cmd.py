@@ -31,7 +31,7 @@ def build_mesh(
     workers: int = typer.Option(None, "--workers", "-w", help=WORKERS_HELP.replace("run the batch", "Build the mesh in chunks")),
     scheduler: str = typer.Option(None, "--scheduler", help=SCHEDULER_HELP.replace("the tcp", "The tcp").replace("the batch", "the mesh's chunks")),
 ):
-    """Panel-method values on the Chebyshev–Gauss–Lobatto meshes (full state, zero moment, four input).
+    """Panel-method values on the Chebyshev–Gauss–Lobatto meshes (full state, trimmed, four input).
 
     A mesh larger than executor.mesh_chunk_bytes of working memory is built in chunks on Dask
     (embedded LocalCluster, or --scheduler); --workers or --scheduler asks for that at any size."""
@@ -49,7 +49,7 @@ def fit_xi(
         raise InputError(f"--basis {basis} must lie in [1, 30]")
     r = run_stage_cli("fit-xi", {"basis": basis} if basis is not None else {})
     rows = []
-    for name in ("full", "temperature", "trim", "four"):
+    for name in ("full", "temperature", "trimmed", "four"):
         m = r.artifact.meta[name]
         for out, rmax in m["residual_max"].items():
             unit = AERO_UNITS.get(out, "-")
@@ -61,7 +61,7 @@ def fit_xi(
 
 @app.command("build-lookup")
 def build_lookup():
-    """Evenly spaced lookup tables: four-input, Mach, and zero-moment."""
+    """Evenly spaced lookup tables: four-input, Mach, and trimmed."""
     run_stage_cli("build-lookup")
 
 

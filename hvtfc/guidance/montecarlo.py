@@ -9,8 +9,8 @@ that writes anything). The cluster is
 - an existing one at ``scheduler`` (``tcp://HOST:PORT``), which is left running.
 
 The payload is one task the cases depend on (computed once, fetched by the
-workers, recomputed if every copy of it is lost with its workers). A case's exception is its result (``{"case": i, "error": "..."}``), never the
-run's; a worker that dies loses only its running cases, which the scheduler
+workers, recomputed if every copy of it is lost with its workers). A case's
+exception is its result (``{"case": i, "error": "..."}``), never the run's; a worker that dies loses only its running cases, which the scheduler
 runs again elsewhere (``retries`` more times for a task that raised in a
 dying worker). Results come back in case order, so a run's output does not
 depend on the number of workers or on which finished first.
@@ -30,7 +30,13 @@ from hvtfc._executor import CONNECT_TIMEOUT_S, Executor, connect, map_chunks, si
 
 
 def run_case(func: Callable, payload, case: int) -> dict:
-    """``func(payload, case)``, or ``{"case", "error"}`` when it raises (the worker's task)."""
+    """``func(payload, case)``, or ``{"case", "error"}`` when it raises (the worker's task).
+
+    Args:
+        func: the case function, an importable module-level function.
+        payload: what every case shares (sent to each worker once).
+        case: the case number.
+    """
     single_threaded_env()
     try:
         return func(payload, case)

@@ -11,7 +11,7 @@ The model enters as a *pack*, one flat float array built by :func:`make_pack`
 (one array crosses from Python to compiled code far faster than a tuple of
 them) and read back by :func:`unpack` as views::
 
-    (atm, axes_full, xi_full, axes_temp, xi_temp, axes_trim, xi_trim, ints, floats)
+    (atm, axes_full, xi_full, axes_temp, xi_temp, axes_trimmed, xi_trimmed, ints, floats)
 
 ``atm`` of :func:`~hvtfc.kernels.atmosphere.atmosphere_params`; ``ints`` =
 (lift, drag, moment positions in the full fit, upper, lower, smooth
@@ -37,7 +37,14 @@ _N_INTS = 16
 
 
 def make_pack(atm_params, fits, ints, t_sl: float) -> np.ndarray:
-    """The flat pack of :func:`unpack` from the atmosphere, three (axes, ξ matrix) pairs, 16 ints, T_SL."""
+    """The flat pack of :func:`unpack` from the atmosphere, three (axes, ξ matrix) pairs, 16 ints, T_SL.
+
+    Args:
+        atm_params: :func:`~hvtfc.kernels.atmosphere.atmosphere_params` ``(6,)``.
+        fits: the full, temperature and trimmed fits, each ``(axes (d, 5), ξ (∏N, n_outputs))``.
+        ints: the 16 positions and flags of the module docstring ``(16,)``.
+        t_sl: the sea-level temperature T_SL [R].
+    """
     parts = [np.asarray(ints, dtype=np.float64).reshape(_N_INTS), [float(t_sl)],
              np.asarray(atm_params, dtype=np.float64)]
     for axes, xi_t in fits:
@@ -57,7 +64,7 @@ def _fit(pack, at):
 
 @njit
 def unpack(pack):
-    """(atm, axes_full, xi_full, axes_temp, xi_temp, axes_trim, xi_trim, ints, floats) as views."""
+    """(atm, axes_full, xi_full, axes_temp, xi_temp, axes_trimmed, xi_trimmed, ints, floats) as views."""
     ints, fl, atm = pack[:_N_INTS], pack[_N_INTS:_N_INTS + 1], pack[_N_INTS + 1:_N_INTS + 7]
     ax_f, xi_f, at = _fit(pack, _N_INTS + 7)
     ax_t, xi_t, at = _fit(pack, at)

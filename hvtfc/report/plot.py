@@ -24,7 +24,7 @@ __all__ = ["PANELS", "plot_table"]
 PANELS = {
     "z": "altitude z [ft]", "alpha": "angle of attack α [rad]", "theta": "pitch angle θ [rad]",
     "v": "speed v [ft/s]", "q": "pitch rate Q [rad/s]", "elevon": "elevon δe [rad]",
-    "q_control": "pseudo-control Q [rad/s]", "elevon_trim": "recovered elevon δe_trim [rad]",
+    "q_control": "pseudo-control Q [rad/s]", "trimmed_elevon": "recovered elevon δe_trim [rad]",
     "t_max": "leading-surface T_max [R]", "mach": "Mach number [-]",
 }
 _LIMIT = {"color": "tab:red", "alpha": 0.18, "lw": 0}
@@ -99,7 +99,13 @@ def _path_panel(ax, cols: dict) -> None:
 
 
 def plot_table(cols: dict[str, np.ndarray], path: str | Path, title: str | None = None) -> Path:
-    """Draw a trajectory or solution table ``cols`` to ``path`` (.png, .svg or .pdf); returns the path."""
+    """Draw a trajectory or solution table ``cols`` to ``path`` (.png, .svg or .pdf); returns the path.
+
+    Args:
+        cols: the table's columns by name (``t`` [s] required; ``x``, ``z`` [ft], ``alpha`` [rad], ...).
+        path: the figure to write.
+        title: the figure's title (None: none).
+    """
     if "t" not in cols:
         raise InputError(f"nothing to plot: the table has no t column (columns: {', '.join(cols)})")
     t = np.asarray(cols["t"], dtype=float)

@@ -4,7 +4,7 @@ A mesh larger than one process should hold (its panel evaluation's working
 memory, estimated by :func:`working_bytes`, above ``executor.mesh_chunk_bytes``),
 or any mesh when Dask is asked for, is cut along its first input into
 chunks: the full-state mesh by Mach number, the four-input mesh by
-altitude (the slabs it is already built in); the zero-moment mesh (2-D,
+altitude (the slabs it is already built in); the trimmed mesh (2-D,
 at most 400² points) stays one chunk. Each chunk is one task of
 :func:`hvtfc._executor.map_chunks`; the values are joined in chunk order in
 the calling process. The panel method is evaluated point by point (no
@@ -24,19 +24,19 @@ from hvtfc.surrogates import meshes
 
 #: working memory of the panel evaluation per mesh point [B] (tracemalloc on the default
 #: config's meshes, rounded up): the full-state mesh's arrays; the four-input mesh's
-#: four outputs, plus one constant-altitude slab's working arrays per slab point; the trim mesh.
-BYTES_PER_POINT = {"full": 240.0, "four": 32.0, "trim": 360.0}
+#: four outputs, plus one constant-altitude slab's working arrays per slab point; the trimmed mesh.
+BYTES_PER_POINT = {"full": 240.0, "four": 32.0, "trimmed": 360.0}
 SLAB_BYTES_PER_POINT = 1400.0
 #: the meshes that may be cut, and the functions of their values
 CUT = ("full", "four")
-_VALUES = {"full": meshes.full_state_values, "trim": meshes.zero_moment_values, "four": meshes.four_input_values}
+_VALUES = {"full": meshes.full_state_values, "trimmed": meshes.trimmed_values, "four": meshes.four_input_values}
 
 
 def working_bytes(kind: str, shape: tuple[int, ...]) -> float:
     """Estimated peak memory [B] of building mesh ``kind`` with ``shape`` nodes (or one chunk of it).
 
     Args:
-        kind: ``full``, ``trim`` or ``four``.
+        kind: ``full``, ``trimmed`` or ``four``.
         shape: nodes per input.
     """
     points = float(math.prod(shape))
@@ -50,7 +50,7 @@ def output_bytes(shapes: dict[str, tuple[int, ...]]) -> float:
     Args:
         shapes: ``{kind: nodes per input}``.
     """
-    per = {"full": 3, "trim": 6, "four": 4}
+    per = {"full": 3, "trimmed": 6, "four": 4}
     return 2.0 * sum(8.0 * per[k] * math.prod(s) for k, s in shapes.items())
 
 
@@ -106,7 +106,7 @@ def build(cfg, axes: dict[str, list[np.ndarray]], executor, chunk_bytes: float, 
         progress=lambda done, total: report(f"meshes: {done}/{total} chunks", done / total),
         label="mesh-chunk",
         describe=lambda i, c: f"mesh chunk {i + 1} of {len(chunks)} ({c[0]} mesh, first-input nodes {c[1]} to {c[2] - 1})")
-    names = {"full": meshes.FULL_AXES, "trim": meshes.TRIM_AXES, "four": meshes.FOUR_AXES}
+    names = {"full": meshes.FULL_AXES, "trimmed": meshes.TRIMMED_AXES, "four": meshes.FOUR_AXES}
     out = {}
     for kind, ax in axes.items():
         mine = [p for c, p in zip(chunks, parts) if c[0] == kind]

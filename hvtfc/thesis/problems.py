@@ -5,7 +5,7 @@
 - OCP 2: zero-moment model, control Q, 120 s on 121 nodes, J = w·½∫Q² dt
   (Σ Q_k² Δt, exact for interval-constant controls), two no-fly zones (z ≥
   70,000 ft at the nodes with x in the first zone, z ≤ 50,000 ft at the nodes
-  with x in the second), α and M inside the trim domain.
+  with x in the second), α and M inside the trimmed domain.
 - OCP 3: as OCP 2 with T_max ≤ T_limit at every node after the first
   instead of the zones; T_max's partials come from the aero model (analytic
   for the TFC, numerical for the panel method).
@@ -36,8 +36,8 @@ import numpy as np
 from hvtfc._memory import check_fits
 from hvtfc.dynamics import IALPHA, IV, IX, IZ, Dynamics, dynamics_from_config
 from hvtfc.errors import DomainError, InputError
-from hvtfc.ocp.dpip import Options, Result, WarmStart, solve
 from hvtfc.ocp.compiled import CompiledStep
+from hvtfc.ocp.dpip import Options, Result, WarmStart, solve
 from hvtfc.ocp.problem import (
     FD_REL_STEP_JAC,
     LastBatchMemo,
@@ -47,6 +47,8 @@ from hvtfc.ocp.problem import (
     rollout,
     stack_constraints,
 )
+from hvtfc.thesis import constraint_rows as cr
+from hvtfc.thesis.constraint_rows import INACTIVE, INEQ_NAMES
 from hvtfc.thesis.costs import control_cost, tracking_cost
 from hvtfc.thesis.flyable import (
     Sampler,
@@ -58,12 +60,6 @@ from hvtfc.thesis.flyable import (
     with_rate_penalty,
 )
 from hvtfc.thesis.zones import deepest_incursion, zone_masks, zones_from_config
-
-SCALE_FT = 1.0e4  # no-fly constraints [ft] -> O(1)
-SCALE_RAD = 0.1  # alpha constraints [rad] -> O(1)
-SCALE_MACH = 1.0
-SCALE_R = 10.0  # temperature constraint [R] -> O(1)
-INACTIVE = -1.0  # value of a switched-off constraint (DPIP convention)
 
 
 @dataclass(frozen=True)
@@ -83,6 +79,7 @@ class OCP:
             (:mod:`hvtfc.thesis.flyable`).
         sampler: the between-node points the path constraints also hold at (none for ``thesis``).
         between_zones: for flyable OCP 2, the between-node zone masks ``(2, N − 1, S)``.
+        ineq_rows: its inequality rows (:class:`~hvtfc.thesis.constraint_rows.IneqRow`), empty if unknown.
     """
 
     number: int
@@ -96,6 +93,7 @@ class OCP:
     variant: str = "thesis"
     sampler: Sampler | None = None
     between_zones: np.ndarray | None = None
+    ineq_rows: tuple[cr.IneqRow, ...] = ()
 
 
 def _section(cfg, number: int):
@@ -150,26 +148,26 @@ def _mach_and_grad(dyn: Dynamics, X):
     return fs.mach, fs.dmach_dz, fs.dmach_dv
 
 
-def _trim_domain_constraint(cfg, dyn: Dynamics):
-    """α and M inside the zero-moment domain: 4 rows, scaled."""
-    a_lo, a_hi = cfg.domains.trim_alpha
+def _trimmed_domain_constraint(cfg, dyn: Dynamics):
+    """α and M inside the trimmed domain: 4 rows, scaled."""
+    a_lo, a_hi = cfg.domains.trimmed_alpha
     m_lo, m_hi = cfg.domains.mach
     n = dyn.n
 
     def c(X, j):
         mach, _, _ = _mach_and_grad(dyn, X)
         a = X[:, IALPHA]
-        return np.stack([(a - a_hi) / SCALE_RAD, (a_lo - a) / SCALE_RAD,
-                         (mach - m_hi) / SCALE_MACH, (m_lo - mach) / SCALE_MACH], axis=1)
+        return np.stack([(a - a_hi) / cr.SCALE_RAD, (a_lo - a) / cr.SCALE_RAD,
+                         (mach - m_hi) / cr.SCALE_MACH, (m_lo - mach) / cr.SCALE_MACH], axis=1)
 
     def c_jac(X, j):
         r = X.shape[0]
         out = np.zeros((r, 4, n))
         _, dmdz, dmdv = _mach_and_grad(dyn, X)
-        out[:, 0, IALPHA] = 1.0 / SCALE_RAD
-        out[:, 1, IALPHA] = -1.0 / SCALE_RAD
-        out[:, 2, IZ], out[:, 2, IV] = dmdz / SCALE_MACH, dmdv / SCALE_MACH
-        out[:, 3, IZ], out[:, 3, IV] = -dmdz / SCALE_MACH, -dmdv / SCALE_MACH
+        out[:, 0, IALPHA] = 1.0 / cr.SCALE_RAD
+        out[:, 1, IALPHA] = -1.0 / cr.SCALE_RAD
+        out[:, 2, IZ], out[:, 2, IV] = dmdz / cr.SCALE_MACH, dmdv / cr.SCALE_MACH
+        out[:, 3, IZ], out[:, 3, IV] = -dmdz / cr.SCALE_MACH, -dmdv / cr.SCALE_MACH
         return out
 
     return c, c_jac
@@ -186,14 +184,14 @@ def _zone_constraint(cfg, n: int, zones: np.ndarray):
 
     def c(X, *j):
         j = tuple(np.asarray(a) for a in j)
-        return np.stack([np.where(zones[(i, *j)], zone.margin(X[:, IZ]) / SCALE_FT, INACTIVE)
+        return np.stack([np.where(zones[(i, *j)], zone.margin(X[:, IZ]) / cr.SCALE_FT, INACTIVE)
                          for i, zone in enumerate(geometry)], axis=1)
 
     def c_jac(X, *j):
         j = tuple(np.asarray(a) for a in j)
         out = np.zeros((X.shape[0], len(geometry), X.shape[1]))
         for i, zone in enumerate(geometry):
-            out[:, i, IZ] = np.where(zones[(i, *j)], zone.dmargin_dz / SCALE_FT, 0.0)
+            out[:, i, IZ] = np.where(zones[(i, *j)], zone.dmargin_dz / cr.SCALE_FT, 0.0)
         return out
 
     return c, c_jac
@@ -212,13 +210,13 @@ def _temperature_constraint(cfg, dyn: Dynamics):
 
     def c(X, j):
         r = dyn.aero.trimmed(X[:, IZ], X[:, IV], X[:, IALPHA])
-        return ((np.asarray(r["t_max"]) - limit) / SCALE_R).reshape(-1, 1)
+        return ((np.asarray(r["t_max"]) - limit) / cr.SCALE_R).reshape(-1, 1)
 
     def c_jac(X, j):
         r = dyn.aero.trimmed(X[:, IZ], X[:, IV], X[:, IALPHA], derivatives=True)
         jt = np.asarray(r.jac["t_max"])  # d/d(altitude, velocity, alpha)
         out = np.zeros((X.shape[0], 1, n))
-        out[:, 0, IZ], out[:, 0, IV], out[:, 0, IALPHA] = jt[0] / SCALE_R, jt[1] / SCALE_R, jt[2] / SCALE_R
+        out[:, 0, IZ], out[:, 0, IV], out[:, 0, IALPHA] = jt[0] / cr.SCALE_R, jt[1] / cr.SCALE_R, jt[2] / cr.SCALE_R
         return out
 
     return c, c_jac
@@ -256,11 +254,11 @@ def _alpha_constraint(cfg):
 
     def ca(X, j):
         a = X[:, IALPHA]
-        return np.stack([(a - a_hi) / SCALE_RAD, (a_lo - a) / SCALE_RAD], axis=1)
+        return np.stack([(a - a_hi) / cr.SCALE_RAD, (a_lo - a) / cr.SCALE_RAD], axis=1)
 
     def ca_jac(X, j):
         out = np.zeros((X.shape[0], 2, X.shape[1]))
-        out[:, 0, IALPHA], out[:, 1, IALPHA] = 1.0 / SCALE_RAD, -1.0 / SCALE_RAD
+        out[:, 0, IALPHA], out[:, 1, IALPHA] = 1.0 / cr.SCALE_RAD, -1.0 / cr.SCALE_RAD
         return out
 
     return ca, ca_jac
@@ -282,7 +280,7 @@ class _Setup:
 
 
 def _ocp1(cfg, aero, setup: _Setup, zones):
-    """OCP 1: elevon box, α bounds on the next state, tracking cost, trim start.
+    """OCP 1: elevon box, α bounds on the next state, tracking cost, trimmed start.
 
     The flyable variant also bounds α between the nodes and, with a rate
     bound or penalty, carries the previous elevon as a seventh state.
@@ -290,13 +288,13 @@ def _ocp1(cfg, aero, setup: _Setup, zones):
     s, x0 = cfg.ocp1, setup.x0
     lim = cfg.domains.elevon
     ca, ca_jac = _alpha_constraint(cfg)
-    trim0 = float(aero.trimmed(x0[IZ], x0[IV], x0[IALPHA])["elevon"])
-    u0 = np.full((s.nodes - 1, 1), trim0)
+    trimmed_elevon0 = float(aero.trimmed(x0[IZ], x0[IV], x0[IALPHA])["elevon"])
+    u0 = np.full((s.nodes - 1, 1), trimmed_elevon0)
     cost = tracking_cost(s.weight, setup.dt, s.alpha_ref, s.nodes)
     rate = []
     fly = setup.fly
     if fly is not None and (fly.elevon_rate_max > 0.0 or fly.rate_weight > 0.0):
-        aug = rate_augmented(setup.f, setup.f_jac, setup.f_point, x0, trim0, setup.dt, fly.elevon_rate_max)
+        aug = rate_augmented(setup.f, setup.f_jac, setup.f_point, x0, trimmed_elevon0, setup.dt, fly.elevon_rate_max)
         setup = dataclasses.replace(setup, x0=aug.x0, f=aug.f, f_jac=aug.f_jac, f_point=aug.f_point)
         cost = with_rate_penalty(cost, fly.rate_weight, setup.dt)
         rate = [(aug.g, aug.g_jac)]
@@ -305,11 +303,12 @@ def _ocp1(cfg, aero, setup: _Setup, zones):
         control_box_constraint(lim[0], lim[1], 1), next_state_constraint(ca, f, ca_jac, f_jac),
         *_at_points(ca, ca_jac, setup), *rate,
     )
-    return cost, g, g_jac, u0, None, setup
+    rows = (*cr.ELEVON_ROWS, *cr.ALPHA_ROWS, *cr.between_rows(cr.ALPHA_ROWS, setup.sampler), *(cr.RATE_ROWS if rate else ()))
+    return cost, g, g_jac, u0, None, setup, rows
 
 
 def _ocp2(cfg, aero, setup: _Setup, zones):
-    """OCP 2: the no-fly zones and the trim domain on the next state, control cost, Q ≡ 0 start."""
+    """OCP 2: the no-fly zones and the trimmed domain on the next state, control cost, Q ≡ 0 start."""
     s, f, f_jac = cfg.ocp2, setup.f, setup.f_jac
     cost = control_cost(s.weight, setup.dt)
     u0 = np.zeros((s.nodes - 1, 1))
@@ -320,36 +319,33 @@ def _ocp2(cfg, aero, setup: _Setup, zones):
         zones = zone_masks(cfg, X[:, IX]) if setup.fly is None else flyable_masks(cfg, setup.sampler, X, u0)
     node_zones, between = (zones, None) if setup.fly is None else zones
     zc, zc_jac = _zone_constraint(cfg, setup.dyn.n, node_zones)
-    dc, dc_jac = _trim_domain_constraint(cfg, setup.dyn)
+    dc, dc_jac = _trimmed_domain_constraint(cfg, setup.dyn)
     pairs = [next_state_constraint(zc, f, zc_jac, f_jac), next_state_constraint(dc, f, dc_jac, f_jac)]
+    zrows = cr.zone_rows(cfg)
+    rows = (*zrows, *cr.TRIM_DOMAIN_ROWS)
     if setup.sampler is not None and setup.sampler.size:
         bz, bz_jac = _zone_constraint(cfg, setup.dyn.n, between)
         pairs += [between_constraint(bz, bz_jac, setup.sampler), *_at_points(dc, dc_jac, setup)]
+        rows += (*cr.between_rows(zrows, setup.sampler), *cr.between_rows(cr.TRIM_DOMAIN_ROWS, setup.sampler))
     g, g_jac = stack_constraints(*pairs)
-    return cost, g, g_jac, u0, (np.asarray(node_zones), between), setup
+    return cost, g, g_jac, u0, (np.asarray(node_zones), between), setup, rows
 
 
 def _ocp3(cfg, aero, setup: _Setup, zones):
-    """OCP 3: T_max ≤ T_limit and the trim domain on the next state, control cost, Q ≡ 0 start."""
+    """OCP 3: T_max ≤ T_limit and the trimmed domain on the next state, control cost, Q ≡ 0 start."""
     s, f, f_jac = cfg.ocp3, setup.f, setup.f_jac
     tc, tc_jac = _temperature_constraint(cfg, setup.dyn)
-    dc, dc_jac = _trim_domain_constraint(cfg, setup.dyn)
+    dc, dc_jac = _trimmed_domain_constraint(cfg, setup.dyn)
     g, g_jac = stack_constraints(next_state_constraint(tc, f, tc_jac, f_jac),
                                  next_state_constraint(dc, f, dc_jac, f_jac),
                                  *_at_points(tc, tc_jac, setup), *_at_points(dc, dc_jac, setup))
-    return control_cost(s.weight, setup.dt), g, g_jac, np.zeros((s.nodes - 1, 1)), None, setup
+    rows = (*cr.TEMPERATURE_ROWS, *cr.TRIM_DOMAIN_ROWS, *cr.between_rows(cr.TEMPERATURE_ROWS, setup.sampler),
+            *cr.between_rows(cr.TRIM_DOMAIN_ROWS, setup.sampler))
+    return control_cost(s.weight, setup.dt), g, g_jac, np.zeros((s.nodes - 1, 1)), None, setup, rows
 
 
 #: Per problem: the equations of motion it flies and its builder.
 PROBLEMS = {1: ("full-state", _ocp1), 2: ("zero-moment", _ocp2), 3: ("zero-moment", _ocp3)}
-
-_DOMAIN_ROWS = ("alpha <= max [0.1 rad]", "alpha >= min [0.1 rad]", "Mach <= max", "Mach >= min")
-#: Per problem: the labels of its inequality rows, in the scaled units the solver sees (messages only).
-INEQ_NAMES = {
-    1: ("elevon <= max [rad]", "elevon >= min [rad]", "alpha <= max [0.1 rad]", "alpha >= min [0.1 rad]"),
-    2: ("no-fly zone 1: z above its floor [1e4 ft]", "no-fly zone 2: z below its ceiling [1e4 ft]", *_DOMAIN_ROWS),
-    3: ("T_max <= T_limit [10 R]", *_DOMAIN_ROWS),
-}
 
 
 def build_ocp(number: int, cfg, aero, *, zones=None, hessian: str | None = None,
@@ -385,14 +381,14 @@ def build_ocp(number: int, cfg, aero, *, zones=None, hessian: str | None = None,
         f, f_jac = (lambda X, U, k: sampler.step(X, U)), (lambda X, U, k: sampler.step_jacobians(X, U))
         fast = None
     setup = _Setup(dyn, np.linspace(0.0, s.tf, s.nodes), dt, x0, f, f_jac, _rk4_point(dyn, dt, fast), fly, sampler)
-    cost, g, g_jac, u0, zones, setup = builder(cfg, aero, setup, zones)
+    cost, g, g_jac, u0, zones, setup, rows = builder(cfg, aero, setup, zones)
     problem = Problem(x0=setup.x0, N=s.nodes, dynamics=setup.f, dynamics_jac=setup.f_jac, ineq=g, ineq_jac=g_jac,
                       in_domain=_in_domain(dyn), name=f"OCP {number}", dynamics_point=setup.f_point,
                       ineq_names=INEQ_NAMES[number] if fly is None else None, **cost,
                       **_compiled_terms(fast, setup))
     node_zones, between = zones if zones is not None else (None, None)
     return OCP(number, dyn, problem, setup.times, dt, u0, _options(cfg, number, hessian, max_iter, aero),
-               zones=node_zones, variant=variant, sampler=sampler, between_zones=between)
+               zones=node_zones, variant=variant, sampler=sampler, between_zones=between, ineq_rows=rows)
 
 
 @dataclass(frozen=True)
@@ -418,6 +414,8 @@ class OCPSolution:
             key says which: ``alpha_rad``, ``elevon_rad``, ``mach``, ``no_fly_ft``,
             ``temperature_R``); 0 where met.
         variant: ``thesis`` or ``flyable`` (:mod:`hvtfc.thesis.flyable`).
+        history: every solve's DPIP history, one after the other (``ineq_violation`` per row).
+        ineq_rows: the rows (:class:`~hvtfc.thesis.constraint_rows.IneqRow`) of ``result.s``, empty if unknown.
     """
 
     number: int
@@ -436,12 +434,17 @@ class OCPSolution:
     variant: str = "thesis"
     stop_rule: str | None = None
     kkt_error: float = float("nan")
+    ineq_rows: tuple[cr.IneqRow, ...] = ()
 
 
 def constraint_violations(cfg, number: int, dyn: Dynamics, X: np.ndarray, U: np.ndarray) -> dict[str, float]:
     """Worst violation of each constraint at the nodes after the first, in ft, rad or R (0 when met).
 
     No-fly zones are evaluated on the trajectory's own x positions.
+
+    Args:
+        cfg, number, dyn: the loaded config, the problem (1, 2 or 3) and its Dynamics.
+        X, U: node states ``(N, n)`` [ft, ft, rad, rad, ft/s(, rad/s)], held controls ``(N−1, 1)``.
     """
     out = {}
     if number == 1:
@@ -451,7 +454,7 @@ def constraint_violations(cfg, number: int, dyn: Dynamics, X: np.ndarray, U: np.
         elo, ehi = cfg.domains.elevon
         out["elevon_rad"] = float(max(0.0, np.max(U - ehi), np.max(elo - U)))
         return out
-    lo, hi = cfg.domains.trim_alpha
+    lo, hi = cfg.domains.trimmed_alpha
     a = X[1:, IALPHA]
     out["alpha_rad"] = float(max(0.0, np.max(a - hi), np.max(lo - a)))
     mach, _, _ = _mach_and_grad(dyn, X[1:])
@@ -466,7 +469,10 @@ def constraint_violations(cfg, number: int, dyn: Dynamics, X: np.ndarray, U: np.
 
 
 def ocp_cost(cfg, number: int, times: np.ndarray, X: np.ndarray, U: np.ndarray) -> float:
-    """The problem's cost by docs/model.md §10's quadrature from node states and held controls."""
+    """The problem's cost by docs/model.md §10's quadrature from node states and held controls.
+
+    ``cfg``, ``number``, ``X``, ``U`` as in :func:`constraint_violations`; node ``times`` ``(N,)`` [s].
+    """
     s = _section(cfg, number)
     dt = np.diff(times)
     if number == 1:
@@ -555,6 +561,11 @@ def solve_ocp(number: int, cfg, aero, *, hessian: str | None = None, max_iter: i
     the zones its own trajectory passes through). ``variant`` is ``thesis``
     or ``flyable`` (:func:`build_ocp`); the returned states are the model's
     (OCP 1's carried previous elevon is dropped).
+
+    Args:
+        number, cfg, aero: the problem (1, 2 or 3), the loaded config, the aero model it uses.
+        hessian, max_iter: ``full``, ``gauss-newton`` or None; DPIP's iteration limit or None.
+        max_outer, progress: the most OCP 2 zone re-solves; ``progress(text, fraction)`` or None.
     """
     t0 = time.perf_counter()
     nodes = _section(cfg, number).nodes  # DPIP holds about 8 KB per node (Jacobians, Hessians, gains)
@@ -562,8 +573,8 @@ def solve_ocp(number: int, cfg, aero, *, hessian: str | None = None, max_iter: i
     ocp = build_ocp(number, cfg, aero, hessian=hessian, max_iter=max_iter, variant=variant)
     uncontrolled = rollout(ocp.problem, ocp.u0)
     res, outer, settled, histories = _solve_settling_zones(number, cfg, aero, ocp, progress, max_outer,
-                                                           dict(hessian=hessian, max_iter=max_iter,
-                                                                variant=variant))
+                                                           {"hessian": hessian, "max_iter": max_iter,
+                                                            "variant": variant})
     ocp = res.ocp
     res = res.result
     elapsed = time.perf_counter() - t0
@@ -579,10 +590,10 @@ def solve_ocp(number: int, cfg, aero, *, hessian: str | None = None, max_iter: i
     if settled and res.message.startswith("infeasible"):  # which constraint stays violated, not only the limit
         reason = res.message
     hist = {k: np.concatenate([np.asarray(getattr(h, k)) for h in histories]) for k in
-            ("cost", "violation", "du", "kkt_error", "mu", "step")}
+            ("cost", "violation", "du", "kkt_error", "mu", "step", "ineq_violation")}
     return OCPSolution(
         number=number, aero=aero.name, result=res, times=ocp.times, elevon=np.asarray(elevon),
         t_max=outs["t_max"], uncontrolled=uncontrolled, time_s=elapsed, outer_iterations=outer,
         converged=converged, stop_reason=reason, violations=viol, history=hist, variant=variant,
-        stop_rule=res.stop_rule, kkt_error=float(res.kkt_error),
+        stop_rule=res.stop_rule, kkt_error=float(res.kkt_error), ineq_rows=ocp.ineq_rows,
     )

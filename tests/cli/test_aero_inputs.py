@@ -16,6 +16,7 @@ import h5py
 import numpy as np
 import pytest
 
+from hvtfc.io import read_columns
 from tests.cli.test_cli_errors import SMOKE, assert_one_line_error
 
 
@@ -46,7 +47,7 @@ def test_unknown_column_is_an_error_listing_the_accepted(run_cli, tmp_path, head
     code, out, err = run_cli("aero", "--input", f, "--json")
     bad = header.split(",")[0] if header.startswith("height") else "Mach"
     assert_one_line_error(code, err, f"unknown column(s) '{bad}'", "accepted: altitude_ft or altitude or z",
-                          "velocity_fps or velocity or v", "elevon or elevon_trim")
+                          "velocity_fps or velocity or v", "elevon or trimmed_elevon")
     assert out == ""
 
 
@@ -62,7 +63,7 @@ def test_missing_column_lists_the_accepted(run_cli, tmp_path):
         ("mach,velocity_fps,alpha,elevon\n5,5000,0.1,0.1\n", ("'mach'", "'velocity_fps'")),
         ("altitude_ft,mach,v,alpha,elevon\n0,5,5000,0.1,0.1\n", ("'mach'", "'v'")),
         ("altitude_ft,z,mach,alpha,elevon\n0,100,5,0.1,0.1\n", ("'altitude_ft'", "'z'")),
-        ("mach,alpha,elevon,elevon_trim\n5,0.1,0.1,0.12\n", ("'elevon'", "'elevon_trim'")),
+        ("mach,alpha,elevon,trimmed_elevon\n5,0.1,0.1,0.12\n", ("'elevon'", "'trimmed_elevon'")),
     ],
 )
 def test_conflicting_columns_are_an_error(run_cli, tmp_path, text, names):
@@ -72,18 +73,20 @@ def test_conflicting_columns_are_an_error(run_cli, tmp_path, text, names):
 
 
 def test_simulate_output_is_read_back(run_cli, tmp_path):
-    """The zero-moment simulate CSV (t, x, z, theta, alpha, v, q, elevon_trim, t_max, mach) fed back."""
+    """The zero-moment simulate CSV (t, x, z, theta, alpha, v, q, trimmed_elevon, t_max, mach) fed back."""
     traj = tmp_path / "zm.csv"
     code, _, err = run_cli("--config", SMOKE, "simulate", "--model", "zero-moment", "--control", "0",
                            "--tf", "2", "--output", traj)
     assert code == 0, err
-    cols = traj.read_text().splitlines()[0].split(",")
-    assert {"z", "v", "mach", "elevon_trim"} <= set(cols)
+    header = traj.read_text().splitlines()[0].split(",")
+    # the one convention of every CSV hvtfc writes: "name [unit]", the unit as in the JSON units object
+    assert header == ["t [s]", "x [ft]", "z [ft]", "theta [rad]", "alpha [rad]", "v [ft/s]", "q [rad/s]",
+                      "trimmed_elevon [rad]", "t_max [R]", "mach [1]"]
     rows, _ = _aero_json(run_cli, "--input", traj, pre=("--config", SMOKE))
-    data = np.genfromtxt(traj, delimiter=",", names=True)
+    data = read_columns(traj)
     assert [r["altitude_ft"] for r in rows] == pytest.approx(data["z"], rel=1e-12)
     assert [r["mach"] for r in rows] == pytest.approx(data["mach"], rel=1e-12)
-    assert [r["elevon"] for r in rows] == pytest.approx(data["elevon_trim"], rel=1e-12)
+    assert [r["elevon"] for r in rows] == pytest.approx(data["trimmed_elevon"], rel=1e-12)
     # the trajectory is trimmed: the moment at its δe_trim is (numerically) zero
     assert max(abs(r["moment"]) for r in rows) < 1e-6 * min(r["lift"] for r in rows)
 
@@ -91,14 +94,63 @@ def test_simulate_output_is_read_back(run_cli, tmp_path):
 @pytest.mark.parametrize("ext", ["csv", "h5"])
 def test_aero_output_is_read_back(run_cli, tmp_path, ext):
     out = tmp_path / f"o.{ext}"
-    code, _, err = run_cli("aero", "--altitude", "0,20000", "--mach", "4,6", "--alpha", "0.05", "--trim",
+    code, _, err = run_cli("aero", "--altitude", "0,20000", "--mach", "4,6", "--alpha", "0.05", "--trimmed",
                            "--output", out)
     assert code == 0, err
-    first, _ = _aero_json(run_cli, "--altitude", "0,20000", "--mach", "4,6", "--alpha", "0.05", "--trim")
+    first, _ = _aero_json(run_cli, "--altitude", "0,20000", "--mach", "4,6", "--alpha", "0.05", "--trimmed")
     again, _ = _aero_json(run_cli, "--input", out)
     for a, b in zip(first, again):
         for k in ("altitude_ft", "mach", "alpha", "elevon", "lift", "drag"):
             assert b[k] == pytest.approx(a[k], rel=1e-12), k
+
+
+def test_aero_csv_header_names_every_unit_and_reads_back(run_cli, tmp_path):
+    """15.8: the aero CSV header carries units, in the convention of solve-ocp's CSV and the JSON units."""
+    out = tmp_path / "o.csv"
+    args = ("--mach", "5,6", "--alpha", "0.05", "--elevon", "0.1")
+    code, _, err = run_cli("aero", *args, "--output", out)
+    assert code == 0, err
+    header = out.read_text().splitlines()[0].split(",")
+    assert header == ["altitude_ft [ft]", "mach [1]", "alpha [rad]", "elevon [rad]", "p_upper [psf]",
+                      "p_lower [psf]", "p_nacelle [psf]", "p_aft [psf]", "p_elevon_upper [psf]",
+                      "p_elevon_lower [psf]", "t_max [R]", "lift [lbf/ft]", "drag [lbf/ft]",
+                      "moment [ft*lbf/ft]"]
+    doc = _aero_json_doc(run_cli, *args)
+    assert header == [f"{k} [{doc['units'][k]}]" for k in doc["rows"][0]]  # the JSON's keys and units
+    again, _ = _aero_json(run_cli, "--input", out)
+    assert again == doc["rows"]  # every column read back, every value identical
+
+
+def _aero_json_doc(run_cli, *args):
+    code, out, err = run_cli("aero", *args, "--json")
+    assert code == 0, err
+    return json.loads(out)
+
+
+def test_a_surrogates_missing_pressures_read_back_as_nan(run_cli, tmp_path, default_artifacts):
+    """A surrogate has no panel pressures: the CSV holds nan there (not an empty field) and reads back."""
+    out = tmp_path / "o.csv"
+    args = ("--artifacts", default_artifacts, "aero", "--method", "tfc", "--altitude", "30000", "--mach", "5",
+            "--alpha", "0.05", "--elevon", "0.1")
+    code, _, err = run_cli(*args, "--output", out)
+    assert code == 0, err
+    header, row = out.read_text().splitlines()
+    assert dict(zip(header.split(","), row.split(",")))["p_upper [psf]"] == "nan"
+    code, out_json, err = run_cli("--artifacts", default_artifacts, "aero", "--input", out, "--json")
+    assert code == 0, err
+    assert json.loads(out_json)["rows"][0]["altitude_ft"] == 30000.0
+
+
+@pytest.mark.parametrize("header, fragment", [
+    ("altitude [m],mach,alpha,elevon", "column 'altitude' is in 'm'; hvtfc reads it in 'ft'"),
+    ("altitude_ft,mach,alpha [deg],elevon", "column 'alpha' is in 'deg'; hvtfc reads it in 'rad'"),
+    ("z,velocity [m/s],alpha,elevon", "column 'velocity' is in 'm/s'; hvtfc reads it in 'ft/s'"),
+])
+def test_an_input_column_in_another_unit_is_an_error(run_cli, tmp_path, header, fragment):
+    """A header that names a unit other than hvtfc's is refused, never read as if it were ft or rad."""
+    code, out, err = run_cli("aero", "--input", _csv(tmp_path, header + "\n30000,5,0.1,0.1\n"), "--json")
+    assert_one_line_error(code, err, fragment)
+    assert out == ""
 
 
 def test_dangling_hdf5_links_are_one_line_errors(run_cli, tmp_path):
@@ -127,7 +179,7 @@ def test_flag_in_csv_output(run_cli, tmp_path):
     code, _, err = run_cli("--quiet", "aero", "--mach", "8", "--alpha", "0", "--elevon", "0", "--output", out)
     assert code == 0 and "warning:" in err and "mach = 8" in err  # printed even with --quiet
     header, row = out.read_text().splitlines()
-    assert dict(zip(header.split(","), row.split(",")))["extrapolated"] == "1"
+    assert dict(zip(header.split(","), row.split(",")))["extrapolated [1]"] == "1"
 
 
 def test_inside_the_domain_no_flag_no_warning(run_cli):
@@ -209,12 +261,12 @@ def test_trim_map_refuses_other_extensions(run_cli, tmp_path, name):
 
 @pytest.mark.parametrize("method", ["tfc", "lookup-mach"])
 def test_trimmed_surrogates_through_the_aero_model(run_cli, default_artifacts, method):
-    """--trim with a surrogate: δe_trim from model.trimmed, the moment its full model's residual there."""
-    args = ["--altitude", "60000", "--velocity", "5000", "--alpha", "0,0.05", "--trim"]
+    """--trimmed with a surrogate: δe_trim from model.trimmed, the moment its full model's residual there."""
+    args = ["--altitude", "60000", "--velocity", "5000", "--alpha", "0,0.05", "--trimmed"]
     direct, _ = _aero_json(run_cli, *args)
     rows, _ = _aero_json(run_cli, "--method", method, *args, pre=("--artifacts", default_artifacts))
     for d, r in zip(direct, rows):
-        assert r["elevon_trim"] == pytest.approx(d["elevon_trim"], abs=2e-3)
+        assert r["trimmed_elevon"] == pytest.approx(d["trimmed_elevon"], abs=2e-3)
         assert r["lift"] == pytest.approx(d["lift"], rel=0.02)
         assert abs(r["moment"]) < 0.05 * r["lift"] * 1.0  # a residual: under 5 % of lift × 1 ft
         assert r["p_upper"] is None  # surrogates do not model the panel pressures
