@@ -246,6 +246,9 @@ class ClosedLoopCfg:
     replan_max_iter: int = bounded(1, 100_000)  # DPIP iteration limit of one re-plan
     replan_kkt_tol: float = bounded(1e-14, 1.0)  # KKT tolerance of a re-plan (the next one corrects)
     replan_hessian: str = bounded(choices=("full", "gauss-newton", "problem"))  # "problem": the OCP's own
+    fallback_hessian: str = bounded(choices=("full", "gauss-newton", "problem", "none"))  # 2nd attempt
+    fallback_barrier: float = bounded(0.0, 1e3)  # smallest barrier the second attempt starts from
+    fallback_max_iter: int = bounded(1, 100_000)  # DPIP iteration limit of the second attempt
     terminal_weight: float = bounded(0.0, 1e12)  # re-plans' terminal penalty on the targets
     terminal_scale_ft: float = bounded(1e-6, 1e9)
     terminal_scale_fps: float = bounded(1e-6, 1e9)

@@ -18,7 +18,15 @@ The problem itself comes from a *planner* (the thesis's OCPs are one,
   e.g. to fix which nodes a zone covers);
 - ``references(plan) -> (u (K,), alpha (K + 1,))``: per interval the control
   the plant flies (Q, or the elevon for a full-state plant with the α
-  feedback) and the plan's α at the nodes (the feedback's reference).
+  feedback) and the plan's α at the nodes (the feedback's reference);
+- optionally ``fallback(options) -> (Options, barrier_floor) | None``: the
+  settings of a second attempt when a re-plan does not converge (e.g. the
+  Gauss–Newton Hessian from a larger barrier), or None for no second attempt.
+
+A re-plan that does not converge (after its fallback attempt) is *failed*:
+it is counted (``Flight.replan_ok``) and the vehicle keeps flying the last
+good plan, shifted to the current node (the usual guidance practice: an
+unconverged iterate is not flown).
 """
 
 from __future__ import annotations
@@ -40,8 +48,11 @@ class Flight:
         times: plant step times [s] (the start first); states: plant states there.
         node_states: the plant's state at the plan nodes (``(N, n)``; rows past an abort are NaN).
         controls: the control flown per node interval (NaN past an abort).
-        solve_times: wall time of each re-plan [s]; iterations: DPIP iterations of each.
-        replan_ok: whether each re-plan converged; replan_messages: DPIP's stop reasons.
+        solve_times: wall time of each re-plan [s] (both attempts); iterations: DPIP iterations of each
+            (both attempts).
+        replan_ok: whether each re-plan converged (a failed one flies the last good plan);
+        replan_fallback: whether each needed the planner's fallback attempt;
+        replan_messages: DPIP's stop reasons (the last attempt's).
         error: None, or why the flight stopped early (the plant left its domain ...).
     """
 
@@ -52,12 +63,18 @@ class Flight:
     solve_times: list = field(default_factory=list)
     iterations: list = field(default_factory=list)
     replan_ok: list = field(default_factory=list)
+    replan_fallback: list = field(default_factory=list)
     replan_messages: list = field(default_factory=list)
     error: str | None = None
 
     @property
     def completed(self) -> bool:
         return self.error is None
+
+    @property
+    def replan_failures(self) -> int:
+        """How many re-plans failed (did not converge, so the last good plan was flown on)."""
+        return sum(not ok for ok in self.replan_ok)
 
 
 def _start_flight(plant, x0, n_nodes: int, m: int) -> Flight:
@@ -85,27 +102,39 @@ def _fly_intervals(plant, planner, fl: Flight, plan: Plan, first: int, count: in
     return x
 
 
+def _attempts(planner, x, j: int, guess: Plan, barrier_floor: float):
+    """The re-plan's solves: the planner's settings, then (not converged) its fallback's."""
+    problem, options = planner.problem(x[:planner.n], j, guess)
+    res = warm_solve(problem, options, guess, barrier_floor)
+    iterations, fallback = int(res.iterations), False
+    second = planner.fallback(options) if not res.converged and hasattr(planner, "fallback") else None
+    if second is not None:
+        res = warm_solve(problem, second[0], guess, max(barrier_floor, second[1]))
+        iterations, fallback = iterations + int(res.iterations), True
+    return res, iterations, fallback
+
+
 def _replan(planner, x, j: int, guess: Plan, barrier_floor: float, fl: Flight) -> Plan:
-    """One re-plan from state ``x`` at node ``j``; a failed solve keeps flying ``guess``."""
+    """One re-plan from state ``x`` at node ``j``; a failed one keeps flying ``guess`` (the last good plan)."""
     t0 = time.perf_counter()
     try:
-        problem, options = planner.problem(x[:planner.n], j, guess)
-        res = warm_solve(problem, options, guess, barrier_floor)
+        res, iterations, fallback = _attempts(planner, x, j, guess, barrier_floor)
     except (HvtfcError, FloatingPointError, np.linalg.LinAlgError) as exc:
         # the shifted plan's own flight from x leaves the model's domain, or a trial of the
         # solve produced values the model refuses: fly the shifted previous plan
         fl.solve_times.append(time.perf_counter() - t0)
         fl.iterations.append(0)
         fl.replan_ok.append(False)
+        fl.replan_fallback.append(False)
         fl.replan_messages.append(f"re-plan at node {j}: {exc}")
         return guess
     fl.solve_times.append(time.perf_counter() - t0)
-    fl.iterations.append(int(res.iterations))
-    fl.replan_ok.append(bool(res.converged))
-    fl.replan_messages.append(str(res.stop_reason))
-    if not np.all(np.isfinite(res.U)):
-        return guess
-    return Plan.from_result(res, start=j)
+    fl.iterations.append(iterations)
+    ok = bool(res.converged) and bool(np.all(np.isfinite(res.U)))
+    fl.replan_ok.append(ok)
+    fl.replan_fallback.append(fallback)
+    fl.replan_messages.append(str(res.stop_reason) if ok else f"re-plan at node {j}: {res.stop_reason}")
+    return Plan.from_result(res, start=j) if ok else guess
 
 
 def fly_closed_loop(planner, plant, x0, nominal: Plan, replan_nodes: int,

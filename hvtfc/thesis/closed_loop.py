@@ -12,7 +12,10 @@ nodes to the fixed final time, from the truth plant's state
   nominal plan stays the solution;
 - OCP 1: α_ref at the final time (its cost already tracks it).
 
-A case succeeds when its flight completed, every re-plan converged, the
+A case succeeds when its flight completed, every re-plan converged (its
+first attempt or its fallback, :meth:`OCPPlanner.fallback`; a re-plan that
+fails both keeps the vehicle on the last good plan and is counted in the
+case's ``replan_failures``, and the case then fails), the
 terminal errors are within ``closed_loop.tol_*`` and the worst no-fly-zone
 incursion (OCP 2, sampled at every plant step, between the nodes too) or
 T_max excess (OCP 3) is within its tolerance. Statistics over the cases are
@@ -135,6 +138,23 @@ class OCPPlanner:
             opts = dataclasses.replace(opts, hessian=c.replan_hessian)
         return problem, opts
 
+    def fallback(self, options):
+        """The second attempt of a re-plan that did not converge: ``(options, barrier floor)`` or None.
+
+        Args:
+            options: the first attempt's DPIP options (``closed_loop.replan_*``).
+
+        ``closed_loop.fallback_hessian`` ("none": no second attempt) from a barrier of at
+        least ``closed_loop.fallback_barrier``, at most ``closed_loop.fallback_max_iter``
+        iterations, the same KKT tolerance.
+        """
+        c = self.cfg.closed_loop
+        if c.fallback_hessian == "none":
+            return None
+        hessian = options.hessian if c.fallback_hessian == "problem" else c.fallback_hessian
+        return (dataclasses.replace(options, hessian=hessian, max_iter=c.fallback_max_iter),
+                float(c.fallback_barrier))
+
     def references(self, plan: Plan):
         """Per interval the control the plant flies, and the plan's α at the nodes."""
         alpha = plan.X[:, IALPHA]
@@ -207,7 +227,7 @@ def fly_case(payload: Payload, case: int) -> dict:
     t_final = float(planner.times[-1])
     fc = _flight_summary(payload, plant, closed, t_final)
     fo = _flight_summary(payload, plant, opened, t_final)
-    replans_ok = all(closed.replan_ok)
+    replans_ok = closed.replan_failures == 0
     error = fc["error"]
     if error is None and not replans_ok:
         bad = [m for ok, m in zip(closed.replan_ok, closed.replan_messages) if not ok]
@@ -216,7 +236,8 @@ def fly_case(payload: Payload, case: int) -> dict:
         "case": int(case), "seed": [int(c.seed), int(case)], "success": _success(payload, fc, replans_ok),
         "error": error, "dispersion": d.as_dict(), "closed": fc, "open": fo,
         "solve_times": np.asarray(closed.solve_times), "iterations": np.asarray(closed.iterations),
-        "replan_ok": np.asarray(closed.replan_ok),
+        "replan_ok": np.asarray(closed.replan_ok), "replan_failures": int(closed.replan_failures),
+        "replan_fallbacks": int(sum(closed.replan_fallback)),
     }
 
 
