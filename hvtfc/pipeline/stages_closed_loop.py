@@ -60,7 +60,8 @@ def _case_data(r: dict) -> tuple[dict, dict]:
 def _case_meta(r: dict) -> dict:
     """The small per-case record kept in the artifact's metadata."""
     out = {"case": int(r["case"]), "success": bool(r.get("success", False)), "error": r.get("error"),
-           "dispersion": r.get("dispersion")}
+           "dispersion": r.get("dispersion"), "replan_failures": r.get("replan_failures"),
+           "replan_fallbacks": r.get("replan_fallbacks")}
     for kind in ("closed", "open"):
         f = r.get(kind) or {}
         out[kind] = {k: f.get(k) for k in ("terminal_errors", "zone_ft", "temperature_excess_R", "cost",

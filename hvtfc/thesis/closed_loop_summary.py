@@ -49,12 +49,18 @@ def replan_times(results: list[dict]) -> dict:
 
 
 def per_case(r: dict, seed: int) -> dict:
-    """The case's line: seed, success, final state (closed loop) and error."""
+    """The case's line: seed, success, final state (closed loop), error and the re-plans that failed.
+
+    ``replan_failures`` counts the re-plans that did not converge (even after their fallback
+    attempt; the vehicle flew the last good plan on), ``replan_fallbacks`` those that needed the
+    fallback attempt; None for a case that raised before flying.
+    """
     closed = r.get("closed") or {}
     final = closed.get("final_state")
     return {"case": int(r["case"]), "seed": [int(seed), int(r["case"])], "success": bool(r.get("success", False)),
             "final_state": None if final is None else [float(v) for v in final],
-            "error": r.get("error")}
+            "error": r.get("error"), "replan_failures": r.get("replan_failures"),
+            "replan_fallbacks": r.get("replan_fallbacks")}
 
 
 def summary(number: int, results: list[dict], seed: int) -> dict:
@@ -66,6 +72,8 @@ def summary(number: int, results: list[dict], seed: int) -> dict:
         "cases": n,
         "success_rate": ok / n if n else 0.0,
         "failed_cases": [int(r["case"]) for r in results if r.get("error")],
+        "replan_failures": int(sum(r.get("replan_failures") or 0 for r in results)),
+        "replan_fallbacks": int(sum(r.get("replan_fallbacks") or 0 for r in results)),
         "replan_time_s": replan_times(results),
         "closed_loop": flight_stats(results, "closed"),
         "open_loop": flight_stats(results, "open"),
