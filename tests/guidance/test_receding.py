@@ -1,0 +1,96 @@
+"""The receding-horizon loop's bookkeeping: a failed re-plan keeps the last good plan and is counted.
+
+A toy plant (x' = u, one state, flown exactly) and a stub solver make the outcome of every
+re-plan known in advance, so what the loop flies can be checked to the bit.
+"""
+
+from __future__ import annotations
+
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+from hvtfc.guidance import Plan, fly_closed_loop
+from hvtfc.guidance import receding
+
+
+class _Integrator:
+    """x' = u held over each interval: x(t1) = x(t0) + u (t1 − t0)."""
+
+    n = 1
+
+    def fly_interval(self, x, t0, t1, u, a0, a1):
+        return [np.array([x[0] + u * (t1 - t0)])], [t1]
+
+
+class _Planner:
+    """Nodes 0 .. 4, 1 s apart; the fallback (if any) is a marker the stub solver recognises."""
+
+    def __init__(self, with_fallback: bool):
+        self.times = np.arange(5.0)
+        self.n = 1
+        self.with_fallback = with_fallback
+
+    def problem(self, x0, start, guess):
+        return SimpleNamespace(start=start, x0=float(x0[0])), SimpleNamespace(attempt="first")
+
+    def references(self, plan):
+        return plan.U[:, 0], np.zeros(plan.U.shape[0] + 1)
+
+    def fallback(self, options):
+        return (SimpleNamespace(attempt="fallback"), 1e-3) if self.with_fallback else None
+
+
+def _plan(start: int, u: float, n_nodes: int = 5) -> Plan:
+    k = n_nodes - 1 - start
+    return Plan(start, np.zeros((k + 1, 1)), np.full((k, 1), u), np.ones((k, 1)), np.ones((k, 1)), 1e-6)
+
+
+def _stub(converges):
+    """A solver whose re-plan at node j (attempt a) converges iff ``converges(j, a)``; its control is 10 + j."""
+    calls = []
+
+    def solve(problem, options, guess, barrier_floor=0.0):
+        j, attempt = problem.start, options.attempt
+        calls.append((j, attempt, barrier_floor))
+        p = _plan(j, 10.0 + j)
+        ok = converges(j, attempt)
+        return SimpleNamespace(X=p.X, U=p.U, s=p.s, y=p.y, mu=p.mu, converged=ok, iterations=3,
+                               stop_reason="converged" if ok else "iteration limit")
+
+    return solve, calls
+
+
+def test_a_failed_replan_keeps_the_last_good_plan_and_is_counted(monkeypatch):
+    # re-plans at nodes 0 and 1 converge, at 2 and 3 they fail: nodes 2 and 3 fly node 1's plan (u = 11)
+    solve, calls = _stub(lambda j, a: j < 2)
+    monkeypatch.setattr(receding, "warm_solve", solve)
+    fl = fly_closed_loop(_Planner(with_fallback=False), _Integrator(), np.array([0.0]), _plan(0, 0.0), 1)
+    assert fl.replan_ok == [True, True, False, False]
+    assert fl.replan_failures == 2 and fl.replan_fallback == [False] * 4
+    np.testing.assert_array_equal(fl.controls[:, 0], [10.0, 11.0, 11.0, 11.0])
+    assert fl.node_states[-1, 0] == pytest.approx(10.0 + 11.0 * 3)
+    assert [c[1] for c in calls] == ["first"] * 4
+    assert "node 2" in fl.replan_messages[2] and "iteration limit" in fl.replan_messages[2]
+
+
+def test_a_failed_first_attempt_is_solved_again_with_the_fallback(monkeypatch):
+    # every first attempt fails, every fallback converges: nothing fails, each re-plan used the fallback
+    solve, calls = _stub(lambda j, a: a == "fallback")
+    monkeypatch.setattr(receding, "warm_solve", solve)
+    fl = fly_closed_loop(_Planner(with_fallback=True), _Integrator(), np.array([0.0]), _plan(0, 0.0), 2)
+    assert fl.replan_ok == [True, True] and fl.replan_failures == 0
+    assert fl.replan_fallback == [True, True] and fl.iterations == [6, 6]
+    assert [c[:2] for c in calls] == [(0, "first"), (0, "fallback"), (2, "first"), (2, "fallback")]
+    assert all(c[2] == 1e-3 for c in calls if c[1] == "fallback")
+    np.testing.assert_array_equal(fl.controls[:, 0], [10.0, 10.0, 12.0, 12.0])
+
+
+def test_when_no_replan_converges_the_nominal_plan_is_flown(monkeypatch):
+    solve, _ = _stub(lambda j, a: False)
+    monkeypatch.setattr(receding, "warm_solve", solve)
+    fl = fly_closed_loop(_Planner(with_fallback=True), _Integrator(), np.array([0.0]), _plan(0, -2.0), 1)
+    assert fl.replan_failures == 4 and all(fl.replan_fallback)
+    np.testing.assert_array_equal(fl.controls[:, 0], [-2.0] * 4)
+    assert fl.node_states[-1, 0] == pytest.approx(-8.0)
