@@ -28,6 +28,7 @@ def test_no_dispersions_reproduces_the_open_loop_solution(ocp2_payload):
     r = fly_case(p, 0)
     assert r["error"] is None and r["success"], r["error"]
     assert all(r["replan_ok"]) and len(r["solve_times"]) == 120
+    assert r["replan_failures"] == 0 and r["replan_fallbacks"] == 0
     nodes = r["closed"]["node_states"]
     nom = p.nominal.X
     dev = np.abs(nodes[:, [IX, IZ]] - nom[:, [IX, IZ]]).max()
@@ -50,7 +51,10 @@ def test_large_density_error_is_brought_to_the_targets(ocp2_payload):
     assert abs(cl["altitude_ft"]) <= c.tol_altitude_ft, cl
     assert abs(cl["velocity_fps"]) <= c.tol_velocity_fps, cl
     assert abs(cl["altitude_ft"]) * 10 < abs(o["altitude_ft"])
+    assert abs(cl["velocity_fps"]) * 10 < abs(o["velocity_fps"])
     assert r["closed"]["zone_ft"] <= c.tol_zone_ft
+    # every re-plan converged (so the case's success is not bought by flying stale plans)
+    assert r["replan_failures"] == 0 and r["success"], r["error"]
 
 
 def test_dispersions_depend_on_the_case_number_only():

@@ -34,7 +34,10 @@ def section_closed_loop(art, cfg, figs: FigureSet, missing: dict) -> Section:
         f"dispersed per case, flies ({c.plant} plant). {sm.get('cases')} cases, success rate "
         f"{100 * sm.get('success_rate', 0):.1f} %; re-plan solve time p50 "
         f"{1e3 * (t.get('p50') or 0):.1f} ms, p95 {1e3 * (t.get('p95') or 0):.1f} ms, max "
-        f"{1e3 * (t.get('max') or 0):.1f} ms over {t.get('count', 0)} re-plans."))
+        f"{1e3 * (t.get('max') or 0):.1f} ms over {t.get('count', 0)} re-plans; "
+        f"{sm.get('replan_fallbacks', 0)} re-plans needed their fallback attempt, "
+        f"{sm.get('replan_failures', 0)} failed (the vehicle flew the last good plan on; "
+        f"a case with a failed re-plan counts as failed)."))
     s.items.append(Table(
         "table-closed-loop", "Extra", "Terminal errors and margins, closed loop beside open loop",
         "Statistics of |error| against the targets (the nominal plan's final altitude and velocity; OCP 1: "
