@@ -250,6 +250,7 @@ class ClosedLoopCfg:
     fallback_barrier: float = bounded(0.0, 1e3)  # smallest barrier the second attempt starts from
     fallback_max_iter: int = bounded(1, 100_000)  # DPIP iteration limit of the second attempt
     terminal_weight: float = bounded(0.0, 1e12)  # re-plans' terminal penalty on the targets
+    drift_gain: float = bounded(0.0, 10.0)  # re-plans aim the speed past v* by gain x drift rate x time left
     terminal_scale_ft: float = bounded(1e-6, 1e9)
     terminal_scale_fps: float = bounded(1e-6, 1e9)
     tol_altitude_ft: float = bounded(0.0, 1e9)  # success: terminal errors and margins within these

@@ -29,6 +29,8 @@ class Plan:
         X: states ``(N − start, n)``; U: controls ``(N − start − 1, m)``.
         s, y: inequality duals and slacks per stage (``(N − start − 1, p)``).
         mu: the barrier it ended with.
+        origin: the node it was solved at (kept by :meth:`shifted`; -1: unknown), so a planner can
+            compare the flown state with what the plan predicted since then.
     """
 
     start: int
@@ -37,11 +39,12 @@ class Plan:
     s: np.ndarray
     y: np.ndarray
     mu: float
+    origin: int = -1
 
     @classmethod
     def from_result(cls, res, start: int = 0) -> Plan:
         return cls(start, np.asarray(res.X), np.asarray(res.U), np.asarray(res.s), np.asarray(res.y),
-                   float(res.mu))
+                   float(res.mu), start)
 
     def shifted(self, node: int) -> Plan:
         """The plan from full-horizon node ``node`` on (rows dropped, nothing padded)."""
@@ -49,7 +52,7 @@ class Plan:
         if not 0 <= k < self.U.shape[0]:
             raise ValueError(f"node {node} is outside the plan's stages {self.start} .. "
                              f"{self.start + self.U.shape[0] - 1}")
-        return Plan(node, self.X[k:], self.U[k:], self.s[k:], self.y[k:], self.mu)
+        return Plan(node, self.X[k:], self.U[k:], self.s[k:], self.y[k:], self.mu, self.origin)
 
 
 def warm_solve(problem, options, guess: Plan, barrier_floor: float = 0.0):

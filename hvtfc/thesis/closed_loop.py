@@ -110,6 +110,8 @@ class OCPPlanner:
         self.dt = s.tf / (s.nodes - 1)
         self.n = 6 if self.number == 1 else 5
         self.targets = payload.targets
+        self._drift = [0.0, 0.0]  # speed innovations summed [ft/s] over the time they built up in [s]
+        self._last_start = -1
         self.elevon_plant = plant_model == "full-state" and self.number != 1
         self._ocp0 = build_ocp(self.number, cfg, self.aero, zones=payload.zones)
 
@@ -121,6 +123,43 @@ class OCPPlanner:
         sec = dataclasses.replace(s, nodes=nodes, tf=self.dt * (nodes - 1))
         return dataclasses.replace(cfg, simulation=sim, **{f"ocp{self.number}": sec})
 
+    def speed_drift(self, x0, start: int, guess: Plan) -> float:
+        """The mean rate [ft/s²] at which the flown speed has departed from the plans' predictions.
+
+        Args:
+            x0: the plant's state at node ``start`` (``IV`` its speed [ft/s]).
+            start: the re-plan's node.
+            guess: the previous plan shifted to ``start`` (its row 0: what it predicted there).
+
+        Each re-plan adds the innovation ``x0[IV] − guess.X[0, IV]`` and the time since the previous
+        re-plan when ``guess`` is that re-plan's own plan (not after a failed one, whose interval is
+        already counted); the rate is their quotient (0 before the second re-plan). It is the speed
+        the surrogate does not know the truth loses (drag, density errors), per second.
+        """
+        if 0 <= guess.origin == self._last_start < start:
+            self._drift[0] += float(x0[IV] - guess.X[0, IV])
+            self._drift[1] += float(self.times[start] - self.times[guess.origin])
+        self._last_start = start
+        return self._drift[0] / self._drift[1] if self._drift[1] > 0.0 else 0.0
+
+    def replan_targets(self, x0, start: int, guess: Plan) -> dict[str, float]:
+        """The re-plan's terminal targets: the speed target raised by the drift still to come.
+
+        Args:
+            x0: the plant's state at node ``start``; start: the re-plan's node;
+            guess: the previous plan shifted to ``start``.
+
+        v* − k · (speed drift) · (time left) with k = ``closed_loop.drift_gain`` (0: the targets as
+        they are): the surrogate's plan aims where the truth, losing speed at the rate seen so far,
+        arrives at v*. The altitude target is kept.
+        """
+        tgt = dict(self.targets)
+        k = self.cfg.closed_loop.drift_gain
+        rate = self.speed_drift(x0, start, guess)
+        if k > 0.0:
+            tgt["velocity_fps"] -= k * rate * float(self.times[-1] - self.times[start])
+        return tgt
+
     def problem(self, x0, start: int, guess: Plan):
         """OCP ``number`` over nodes ``start .. N − 1`` from ``x0`` (zones from ``guess``'s x)."""
         cfg = self._config_from(x0, start)
@@ -129,7 +168,8 @@ class OCPPlanner:
         problem = ocp.problem
         c = self.cfg.closed_loop
         if self.number != 1 and c.terminal_weight > 0.0:
-            lf, lg, lh = _terminal_penalty(c.terminal_weight, self.targets, c.terminal_scale_ft,
+            tgt = self.replan_targets(x0, start, guess)
+            lf, lg, lh = _terminal_penalty(c.terminal_weight, tgt, c.terminal_scale_ft,
                                            c.terminal_scale_fps, self.n)
             problem = dataclasses.replace(problem, terminal_cost=lf, terminal_cost_grad=lg,
                                           terminal_cost_hess=lh)

@@ -94,3 +94,39 @@ def test_when_no_replan_converges_the_nominal_plan_is_flown(monkeypatch):
     assert fl.replan_failures == 4 and all(fl.replan_fallback)
     np.testing.assert_array_equal(fl.controls[:, 0], [-2.0] * 4)
     assert fl.node_states[-1, 0] == pytest.approx(-8.0)
+
+
+def _drift_planner(gain: float):
+    from hvtfc.thesis.closed_loop import OCPPlanner
+
+    p = OCPPlanner.__new__(OCPPlanner)  # the drift estimate needs only the node times, targets and config
+    p.times = np.arange(11.0)
+    p.targets = {"altitude_ft": 50_000.0, "velocity_fps": 3_500.0}
+    p.cfg = SimpleNamespace(closed_loop=SimpleNamespace(drift_gain=gain))
+    p._drift, p._last_start = [0.0, 0.0], -1
+    return p
+
+
+def _predicted(origin: int, start: int, v: float) -> Plan:
+    """A plan solved at ``origin``, shifted to ``start``, that predicted speed ``v`` there."""
+    x = np.zeros((11 - start, 5))
+    x[0, 4] = v
+    return Plan(start, x, np.zeros((10 - start, 1)), np.ones((10 - start, 1)), np.ones((10 - start, 1)), 1e-6,
+                origin)
+
+
+def test_the_speed_target_leads_by_the_drift_still_to_come():
+    """The truth loses 0.5 ft/s per second more than each plan predicts: after two re-plans 2 s apart
+    the rate is −0.5 ft/s², and the re-plan at node 4 aims 0.5 × 6 s = 3 ft/s above v*."""
+    p = _drift_planner(gain=1.0)
+    x = np.zeros(5)
+    assert p.replan_targets(x, 0, _predicted(0, 0, 0.0))["velocity_fps"] == 3_500.0  # nothing seen yet
+    x[4] = 4_000.0 - 1.0
+    assert p.speed_drift(x, 2, _predicted(0, 2, 4_000.0)) == pytest.approx(-0.5)
+    x[4] = 3_900.0 - 1.0
+    tgt = p.replan_targets(x, 4, _predicted(2, 4, 3_900.0))
+    assert tgt["velocity_fps"] == pytest.approx(3_503.0) and tgt["altitude_ft"] == 50_000.0
+    # a failed re-plan at node 4: the plan flown on is node 2's, whose interval is already counted
+    x[4] = 3_800.0 - 5.0
+    assert p.speed_drift(x, 6, _predicted(2, 6, 3_800.0)) == pytest.approx(-0.5)
+    assert _drift_planner(gain=0.0).replan_targets(x, 6, _predicted(4, 6, 0.0))["velocity_fps"] == 3_500.0
