@@ -247,6 +247,7 @@ class ClosedLoopCfg:
     replan_max_iter: int = bounded(1, 100_000)  # DPIP iteration limit of one re-plan
     replan_kkt_tol: float = bounded(1e-14, 1.0)  # KKT tolerance of a re-plan (the next one corrects)
     replan_hessian: str = bounded(choices=("full", "gauss-newton", "problem"))  # "problem": the OCP's own
+    full_hessian_stages: int = bounded(0, 100_000)  # re-plans with at most this many stages left: full Hessian
     fallback_hessian: str = bounded(choices=("full", "gauss-newton", "problem", "none"))  # 2nd attempt
     fallback_barrier: float = bounded(0.0, 1e3)  # smallest barrier the second attempt starts from
     fallback_max_iter: int = bounded(1, 100_000)  # DPIP iteration limit of the second attempt

@@ -161,7 +161,12 @@ class OCPPlanner:
         return tgt
 
     def problem(self, x0, start: int, guess: Plan):
-        """OCP ``number`` over nodes ``start .. N − 1`` from ``x0`` (zones from ``guess``'s x)."""
+        """OCP ``number`` over nodes ``start .. N − 1`` from ``x0`` (zones from ``guess``'s x).
+
+        The DPIP options are ``closed_loop.replan_*``; with at most ``closed_loop.full_hessian_stages``
+        stages left the Hessian is the full one (there an unreachable terminal target leaves a large
+        residual that Gauss–Newton converges to slowly, and the stages are few).
+        """
         cfg = self._config_from(x0, start)
         zones = zone_masks(self.cfg, guess.X[:, IX]) if self.number == 2 else None
         ocp = build_ocp(self.number, cfg, self.aero, zones=zones)
@@ -176,6 +181,8 @@ class OCPPlanner:
         opts = dataclasses.replace(ocp.options, max_iter=c.replan_max_iter, kkt_tol=c.replan_kkt_tol)
         if c.replan_hessian != "problem":
             opts = dataclasses.replace(opts, hessian=c.replan_hessian)
+        if len(self.times) - 1 - start <= c.full_hessian_stages:  # the end: a large residual, few stages
+            opts = dataclasses.replace(opts, hessian="full")
         return problem, opts
 
     def fallback(self, options):
