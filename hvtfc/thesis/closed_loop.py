@@ -145,7 +145,7 @@ class OCPPlanner:
         """The mean rate [ft/s²] at which the flown speed has departed from the plans' predictions.
 
         Args:
-            x0: the plant's state at node ``start`` (``IV`` its speed [ft/s]).
+            x0: the plant's state at node ``start`` ``(n,)`` [ft, ft, rad, rad, ft/s].
             start: the re-plan's node.
             guess: the previous plan shifted to ``start`` (its row 0: what it predicted there).
 
@@ -164,7 +164,8 @@ class OCPPlanner:
         """The re-plan's terminal targets: the speed target raised by the drift still to come.
 
         Args:
-            x0: the plant's state at node ``start``; start: the re-plan's node;
+            x0: the plant's state at node ``start`` ``(n,)`` [ft, ft, rad, rad, ft/s].
+            start: the re-plan's node.
             guess: the previous plan shifted to ``start``.
 
         v* − k · (speed drift) · (time left) with k = ``closed_loop.drift_gain`` (0: the targets as
