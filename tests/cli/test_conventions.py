@@ -92,7 +92,7 @@ def test_solve_ocp_json_has_the_reflown_checks_and_state_names(run_cli, smoke_co
 
 # ------------------------------------------------------- --output FILE.json
 @pytest.mark.parametrize("command, args", [
-    ("aero", ["aero", "--mach", "5,6", "--alpha", "0.05", "--trim"]),
+    ("aero", ["aero", "--mach", "5,6", "--alpha", "0.05", "--trimmed"]),
     ("simulate", ["simulate", "--model", "full-state", "--control", "0.01", "--tf", "1"]),
     ("solve-ocp", ["solve-ocp", "--problem", "1", "--aero", "tfc", "--tf", "5", "--nodes", "26"]),
 ])

@@ -119,7 +119,7 @@ def test_the_last_violation_row_is_the_solution_s_own_excess_per_constraint(ocp,
             inside = zone.inside_x(X[:, IX])
             margin = zone.margin(X[inside, IZ]) if inside.any() else np.zeros(1)
             want[f"no_fly_zone{i + 1}_z_{'min' if zone.side == 'floor' else 'max'}"] = max(0.0, float(margin.max()))
-        lo, hi = smoke_cfg.domains.trim_alpha
+        lo, hi = smoke_cfg.domains.trimmed_alpha
     want |= {"alpha_max": _excess(a, hi=hi), "alpha_min": _excess(a, lo=lo)}
     assert set(last) == set(want)
     for name, value in want.items():
@@ -169,7 +169,7 @@ def test_per_row_violation_is_each_constraint_s_own_excess(smoke_artifacts, smok
         name = f"no_fly_zone{i + 1}_z_{'min' if zone.side == 'floor' else 'max'}"
         assert want > 100.0 and viol[name] == pytest.approx(want, rel=1e-9), name
     mach = atmosphere_from_config(smoke_cfg).freestream(X[1:, IZ], X[1:, IV]).mach
-    (a_lo, a_hi), (m_lo, m_hi) = smoke_cfg.domains.trim_alpha, smoke_cfg.domains.mach
+    (a_lo, a_hi), (m_lo, m_hi) = smoke_cfg.domains.trimmed_alpha, smoke_cfg.domains.mach
     assert viol["alpha_max"] == pytest.approx(_excess(X[1:, IALPHA], hi=a_hi), abs=1e-12)
     assert viol["alpha_min"] == pytest.approx(_excess(X[1:, IALPHA], lo=a_lo), abs=1e-12)
     assert viol["mach_max"] == pytest.approx(_excess(mach, hi=m_hi), abs=1e-12)
