@@ -12,7 +12,10 @@ nodes to the fixed final time, from the truth plant's state
   nominal plan stays the solution;
 - OCP 1: α_ref at the final time (its cost already tracks it).
 
-A case succeeds when its flight completed, every re-plan converged, the
+A case succeeds when its flight completed, every re-plan converged (its
+first attempt or its fallback, :meth:`OCPPlanner.fallback`; a re-plan that
+fails both keeps the vehicle on the last good plan and is counted in the
+case's ``replan_failures``, and the case then fails), the
 terminal errors are within ``closed_loop.tol_*`` and the worst no-fly-zone
 incursion (OCP 2, sampled at every plant step, between the nodes too) or
 T_max excess (OCP 3) is within its tolerance. Statistics over the cases are
@@ -125,6 +128,8 @@ class OCPPlanner:
         self.dt = s.tf / (s.nodes - 1)
         self.n = 6 if self.number == 1 else 5
         self.targets = payload.targets
+        self._drift = [0.0, 0.0]  # speed innovations summed [ft/s] over the time they built up in [s]
+        self._last_start = -1
         self.elevon_plant = plant_model == "full-state" and self.number != 1
         self._ocp0 = build_ocp(self.number, cfg, self.aero, zones=payload.zones)
 
@@ -136,6 +141,44 @@ class OCPPlanner:
         sec = dataclasses.replace(s, nodes=nodes, tf=self.dt * (nodes - 1))
         return dataclasses.replace(cfg, simulation=sim, **{f"ocp{self.number}": sec})
 
+    def speed_drift(self, x0, start: int, guess: Plan) -> float:
+        """The mean rate [ft/s²] at which the flown speed has departed from the plans' predictions.
+
+        Args:
+            x0: the plant's state at node ``start`` ``(n,)`` [ft, ft, rad, rad, ft/s].
+            start: the re-plan's node.
+            guess: the previous plan shifted to ``start`` (its row 0: what it predicted there).
+
+        Each re-plan adds the innovation ``x0[IV] − guess.X[0, IV]`` and the time since the previous
+        re-plan when ``guess`` is that re-plan's own plan (not after a failed one, whose interval is
+        already counted); the rate is their quotient (0 before the second re-plan). It is the speed
+        the surrogate does not know the truth loses (drag, density errors), per second.
+        """
+        if 0 <= guess.origin == self._last_start < start:
+            self._drift[0] += float(x0[IV] - guess.X[0, IV])
+            self._drift[1] += float(self.times[start] - self.times[guess.origin])
+        self._last_start = start
+        return self._drift[0] / self._drift[1] if self._drift[1] > 0.0 else 0.0
+
+    def replan_targets(self, x0, start: int, guess: Plan) -> dict[str, float]:
+        """The re-plan's terminal targets: the speed target raised by the drift still to come.
+
+        Args:
+            x0: the plant's state at node ``start`` ``(n,)`` [ft, ft, rad, rad, ft/s].
+            start: the re-plan's node.
+            guess: the previous plan shifted to ``start``.
+
+        v* − k · (speed drift) · (time left) with k = ``closed_loop.drift_gain`` (0: the targets as
+        they are): the surrogate's plan aims where the truth, losing speed at the rate seen so far,
+        arrives at v*. The altitude target is kept.
+        """
+        tgt = dict(self.targets)
+        k = self.cfg.closed_loop.drift_gain
+        rate = self.speed_drift(x0, start, guess)
+        if k > 0.0:
+            tgt["velocity_fps"] -= k * rate * float(self.times[-1] - self.times[start])
+        return tgt
+
     def problem(self, x0, start: int, guess: Plan):
         """OCP ``number`` over nodes ``start .. N − 1`` from ``x0`` (zones from ``guess``'s x).
 
@@ -143,6 +186,10 @@ class OCPPlanner:
             x0: the plant's current state ``(n,)`` [ft, ft, rad, rad, ft/s(, rad/s)].
             start: the full-horizon index of the re-plan's first node.
             guess: the previous plan shifted to ``start``.
+
+        The DPIP options are ``closed_loop.replan_*``; with at most ``closed_loop.full_hessian_stages``
+        stages left the Hessian is the full one (there an unreachable terminal target leaves a large
+        residual that Gauss–Newton converges to slowly, and the stages are few).
         """
         cfg = self._config_from(x0, start)
         zones = zone_masks(self.cfg, guess.X[:, IX]) if self.number == 2 else None
@@ -150,14 +197,34 @@ class OCPPlanner:
         problem = ocp.problem
         c = self.cfg.closed_loop
         if self.number != 1 and c.terminal_weight > 0.0:
-            lf, lg, lh = _terminal_penalty(c.terminal_weight, self.targets, c.terminal_scale_ft,
+            tgt = self.replan_targets(x0, start, guess)
+            lf, lg, lh = _terminal_penalty(c.terminal_weight, tgt, c.terminal_scale_ft,
                                            c.terminal_scale_fps, self.n)
             problem = dataclasses.replace(problem, terminal_cost=lf, terminal_cost_grad=lg,
                                           terminal_cost_hess=lh)
         opts = dataclasses.replace(ocp.options, max_iter=c.replan_max_iter, kkt_tol=c.replan_kkt_tol)
         if c.replan_hessian != "problem":
             opts = dataclasses.replace(opts, hessian=c.replan_hessian)
+        if len(self.times) - 1 - start <= c.full_hessian_stages:  # the end: a large residual, few stages
+            opts = dataclasses.replace(opts, hessian="full")
         return problem, opts
+
+    def fallback(self, options):
+        """The second attempt of a re-plan that did not converge: ``(options, barrier floor)`` or None.
+
+        Args:
+            options: the first attempt's DPIP options (``closed_loop.replan_*``).
+
+        ``closed_loop.fallback_hessian`` ("none": no second attempt) from a barrier of at
+        least ``closed_loop.fallback_barrier``, at most ``closed_loop.fallback_max_iter``
+        iterations, the same KKT tolerance.
+        """
+        c = self.cfg.closed_loop
+        if c.fallback_hessian == "none":
+            return None
+        hessian = options.hessian if c.fallback_hessian == "problem" else c.fallback_hessian
+        return (dataclasses.replace(options, hessian=hessian, max_iter=c.fallback_max_iter),
+                float(c.fallback_barrier))
 
     def references(self, plan: Plan):
         """Per interval the control the plant flies, and the plan's α at the nodes.
@@ -245,7 +312,7 @@ def fly_case(payload: Payload, case: int) -> dict:
     t_final = float(planner.times[-1])
     fc = _flight_summary(payload, plant, closed, t_final)
     fo = _flight_summary(payload, plant, opened, t_final)
-    replans_ok = all(closed.replan_ok)
+    replans_ok = closed.replan_failures == 0
     error = fc["error"]
     if error is None and not replans_ok:
         bad = [m for ok, m in zip(closed.replan_ok, closed.replan_messages) if not ok]
@@ -254,7 +321,8 @@ def fly_case(payload: Payload, case: int) -> dict:
         "case": int(case), "seed": [int(c.seed), int(case)], "success": _success(payload, fc, replans_ok),
         "error": error, "dispersion": d.as_dict(), "closed": fc, "open": fo,
         "solve_times": np.asarray(closed.solve_times), "iterations": np.asarray(closed.iterations),
-        "replan_ok": np.asarray(closed.replan_ok),
+        "replan_ok": np.asarray(closed.replan_ok), "replan_failures": int(closed.replan_failures),
+        "replan_fallbacks": int(sum(closed.replan_fallback)),
     }
 
 
