@@ -5,6 +5,7 @@ so a lazy import cannot hide an upward dependency.
 """
 
 import ast
+import re
 from pathlib import Path
 
 import pytest
@@ -157,7 +158,7 @@ def test_one_rk4_combination():
     for arrays (hvtfc.dynamics) and at most once more for the single-point kernels."""
     homes = []
     for name, path in MODULES.items():
-        text = path.read_text(encoding="utf-8").replace(" ", "")
+        text = re.sub(r"\[[a-z0-9_, ]+\]", "", path.read_text(encoding="utf-8")).replace(" ", "")  # k2[i] too
         if "2*k2+2*k3" in text or "2.0*k2+2.0*k3" in text or "2*c+2*d" in text:
             homes.append(name)
     assert set(homes) <= {"hvtfc.dynamics.rk4", "hvtfc.kernels.dynamics"}, homes

@@ -140,6 +140,15 @@ def rk4_one(rates: Rates, x, dt: float) -> tuple[list[float], object]:
 
 
 @njit
+def combine_k(x, k1, k2, k3, k4, dt, out):
+    """``out = x + dt/6 (k1 + 2 k2 + 2 k3 + k4)`` elementwise (``out`` may be ``x``): the compiled
+    kernels' one RK4 combination (:func:`hvtfc.dynamics.rk4.combine` for arrays)."""
+    sixth = dt / 6.0
+    for i in range(x.size):
+        out[i] = x[i] + sixth * (k1[i] + 2 * k2[i] + 2 * k3[i] + k4[i])
+
+
+@njit
 def point_mass_jacobian_k(x, lift, jl, jd, m, g, fx):
     """The five shared rows' state partials into ``fx`` given the aero partials ``jl``, ``jd``
     (over z, v, α, …): the arithmetic of :func:`hvtfc.dynamics.models._point_mass_jacobian`."""
@@ -254,5 +263,5 @@ def tfc_rk4_k(pack, full_state, m, iyy, g, x, u, dt):
     return True, xn, big_fx, big_fu
 
 
-__all__ = ["full_state_rates", "point_mass_jacobian_k", "point_mass_rates", "rates_at", "rk4_one",
+__all__ = ["combine_k", "full_state_rates", "point_mass_jacobian_k", "point_mass_rates", "rates_at", "rk4_one",
            "tfc_field_k", "tfc_rk4_k", "zero_moment_rates"]

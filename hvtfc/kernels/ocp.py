@@ -33,7 +33,7 @@ import math
 import numpy as np
 
 from hvtfc.kernels._jit import njit
-from hvtfc.kernels.dynamics import tfc_rk4_k
+from hvtfc.kernels.dynamics import combine_k, tfc_rk4_k
 from hvtfc.kernels.trajectory import tfc_rates_k
 
 
@@ -59,9 +59,7 @@ def rk4_values_into(pack, full_state, m, iyy, g, x, u, dt, xn, k1, k2, k3, k4, x
         xs[i] = x[i] + dt * k3[i]
     if not tfc_rates_k(pack, full_state, m, iyy, g, xs, u, k4)[0]:
         return False
-    sixth = dt / 6.0
-    for i in range(n):
-        xn[i] = x[i] + sixth * (k1[i] + 2 * k2[i] + 2 * k3[i] + k4[i])
+    combine_k(x, k1, k2, k3, k4, dt, xn)
     return True
 
 

@@ -22,6 +22,7 @@ import numpy as np
 
 from hvtfc.kernels._jit import njit
 from hvtfc.kernels.atmosphere import ratios_one
+from hvtfc.kernels.dynamics import combine_k
 from hvtfc.kernels.tfc_aero import point_full_k, point_trimmed_k, unpack
 
 _INF = math.inf
@@ -128,9 +129,7 @@ def integrate_tfc_k(pack, full_state, m, iyy, g, lim, t, ustage, states, control
             xs[i] = x[i] + h * k3[i]
         if not _stage(pack, full_state, m, iyy, g, lim, xs, ustage[k, 3], k4)[0]:
             return k
-        sixth = h / 6.0
-        for i in range(n):
-            x[i] = x[i] + sixth * (k1[i] + 2 * k2[i] + 2 * k3[i] + k4[i])
+        combine_k(x, k1, k2, k3, k4, h, x)
         controls[k] = ustage[k, 0]
         rec[k, 0], rec[k, 1], rec[k, 2] = el, tm, ma
         states[k + 1] = x
