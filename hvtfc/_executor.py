@@ -154,7 +154,7 @@ def _in_process(func, payload, chunks, progress, describe) -> list:
     for i, chunk in enumerate(chunks):
         try:
             out.append(func(payload, chunk))
-        except Exception as exc:  # noqa: BLE001  one line naming the chunk
+        except Exception as exc:
             raise ChunkError(f"{describe(i, chunk)} failed: {_one_line(exc)}") from exc
         if progress is not None:
             progress(i + 1, len(chunks))

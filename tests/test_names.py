@@ -12,6 +12,7 @@ old config key to its new name for the error message.
 import ast
 import re
 from pathlib import Path
+from typing import ClassVar
 
 import pytest
 
@@ -98,7 +99,7 @@ def test_every_renamed_key_exists_under_its_new_name():
 
 @pytest.mark.parametrize("old, new", sorted(RENAMED_KEYS.items()))
 def test_an_old_config_key_is_one_error_naming_the_new_one(tmp_path, old, new):
-    section, key = old.split(".")
+    _, key = old.split(".")
     text = (REPO / "configs" / "smoke.toml").read_text(encoding="utf-8")
     text, n = re.subn(rf"(?m)^{new.split('.')[1]}(\s*=)", rf"{key}\1", text)
     assert n == 1
@@ -122,7 +123,7 @@ def test_an_artifact_without_the_renamed_group_names_the_command_that_rebuilds_i
     from hvtfc.pipeline import aero_loading
 
     class Old:
-        data = {"trim/xi/lift": 0.0}
+        data: ClassVar[dict] = {"trim/xi/lift": 0.0}
 
         def group(self, prefix):
             return {k[len(prefix) + 1:]: v for k, v in self.data.items() if k.startswith(prefix + "/")}

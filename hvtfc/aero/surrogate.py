@@ -24,7 +24,14 @@ from __future__ import annotations
 
 import numpy as np
 
-from hvtfc.aero.base import FULL_OUTPUTS, TRIMMED_OUTPUTS, AeroModel, AeroResult, Validity, _interval
+from hvtfc.aero.base import (
+    FULL_OUTPUTS,
+    TRIMMED_OUTPUTS,
+    AeroModel,
+    AeroResult,
+    Validity,
+    _interval,
+)
 from hvtfc.errors import InputError
 from hvtfc.kernels._jit import FLOAT_ERRORS
 from hvtfc.kernels.atmosphere import atmosphere_params

@@ -32,9 +32,9 @@ from hvtfc.cli.common import (
     print_json,
     progress_bar,
     run_stage_cli,
-    use_executor,
     show_table,
     state,
+    use_executor,
     write_json_output,
 )
 from hvtfc.errors import DomainError, InputError

@@ -11,8 +11,7 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from hvtfc.guidance import Plan, fly_closed_loop
-from hvtfc.guidance import receding
+from hvtfc.guidance import Plan, fly_closed_loop, receding
 
 
 class _Integrator:
