@@ -25,7 +25,7 @@ from hvtfc.aero.surrogate import MachTFCAero
 from hvtfc.dynamics.models import Dynamics, FullState, ZeroMoment
 from hvtfc.kernels._jit import FLOAT_ERRORS
 from hvtfc.kernels.ocp import feedback_rollout_k, rk4_batch_k, rk4_hess_fd_batch_k, rk4_jac_batch_k
-from hvtfc.ocp.problem import fd_stage_jacobian
+from hvtfc.ocp.dpip.evaluation import fd_hessian_of_jacobian
 
 __all__ = ["CompiledStep"]
 
@@ -91,7 +91,7 @@ class CompiledStep:
         R, n = X.shape
         H = np.empty((R, n, n + 1, n + 1))
         if not _run(rk4_hess_fd_batch_k, *self._args, X, U, float(rel), H):
-            H = _hess_by_arrays(self.jacobians, X, U, rel)
+            H = fd_hessian_of_jacobian(lambda A, B, _k: self.jacobians(A, B), X, U, np.arange(X.shape[0]), rel)
         return H[..., :n, :n], H[..., :n, n:], H[..., n:, n:]
 
     def point(self, x: np.ndarray, u: np.ndarray) -> np.ndarray:
@@ -131,14 +131,3 @@ def _run(kernel, *args) -> bool:
         return bool(kernel(*args))
     except FLOAT_ERRORS:  # only when the kernels run as Python (NUMBA_DISABLE_JIT)
         return False
-
-
-def _hess_by_arrays(jacobians, X, U, rel):
-    def jz(A, B, _k):
-        fx, fu = jacobians(A, B)
-        return np.concatenate([fx, fu], axis=-1)
-
-    k = np.arange(X.shape[0])
-    hx, hu = fd_stage_jacobian(jz, X, U, k, rel)
-    H = np.concatenate([hx, hu], axis=-1)
-    return 0.5 * (H + np.swapaxes(H, -1, -2))

@@ -497,12 +497,6 @@ def _same_zones(ocp: OCP, zones) -> bool:
     return bool(np.array_equal(zones[0], ocp.zones) and np.array_equal(zones[1], ocp.between_zones))
 
 
-@dataclass(frozen=True)
-class _Solved:
-    ocp: OCP
-    result: Result
-
-
 def _solve_settling_zones(number, cfg, aero, ocp: OCP, progress, max_outer: int, build: dict):
     """DPIP on ``ocp``; for OCP 2 re-solved, warm, until its zone node sets are its own trajectory's.
 
@@ -512,8 +506,8 @@ def _solve_settling_zones(number, cfg, aero, ocp: OCP, progress, max_outer: int,
     where it stopped (controls, duals, slacks and barrier), or the problem
     with the new zones from the previous controls alone (measured: warm duals
     and a small barrier there end in a failed line search, the new zone
-    nodes starting infeasible). Returns (the last problem with its
-    result, the number of solves, whether the zones settled, the histories).
+    nodes starting infeasible). Returns (the last problem, its result,
+    the number of solves, whether the zones settled, the histories).
     """
     search = number == 2 and cfg.ocp2.zone_search_tol > ocp.options.kkt_tol
     warm, outer, histories, settled = None, 0, [], True
@@ -549,7 +543,7 @@ def _solve_settling_zones(number, cfg, aero, ocp: OCP, progress, max_outer: int,
         search = False  # (a warm start below the loose solve's barrier floor would raise the barrier)
         if not same:
             ocp = build_ocp(number, cfg, aero, zones=new_zones, **build)
-    return _Solved(ocp, res), outer, settled, histories
+    return ocp, res, outer, settled, histories
 
 
 def solve_ocp(number: int, cfg, aero, *, hessian: str | None = None, max_iter: int | None = None,
@@ -572,11 +566,8 @@ def solve_ocp(number: int, cfg, aero, *, hessian: str | None = None, max_iter: i
     check_fits(f"config ocp{number}.nodes = {nodes}", 8e3 * nodes, "use fewer nodes")
     ocp = build_ocp(number, cfg, aero, hessian=hessian, max_iter=max_iter, variant=variant)
     uncontrolled = rollout(ocp.problem, ocp.u0)
-    res, outer, settled, histories = _solve_settling_zones(number, cfg, aero, ocp, progress, max_outer,
-                                                           {"hessian": hessian, "max_iter": max_iter,
-                                                            "variant": variant})
-    ocp = res.ocp
-    res = res.result
+    build = {"hessian": hessian, "max_iter": max_iter, "variant": variant}
+    ocp, res, outer, settled, histories = _solve_settling_zones(number, cfg, aero, ocp, progress, max_outer, build)
     elapsed = time.perf_counter() - t0
     if res.X.shape[1] > ocp.dynamics.n:
         res = dataclasses.replace(res, X=res.X[:, :ocp.dynamics.n])

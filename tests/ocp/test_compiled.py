@@ -15,8 +15,9 @@ import pytest
 
 from hvtfc.dynamics import IALPHA, IV, IZ
 from hvtfc.errors import DomainError
-from hvtfc.ocp.compiled import CompiledStep, _hess_by_arrays
+from hvtfc.ocp.compiled import CompiledStep
 from hvtfc.ocp.dpip import solve
+from hvtfc.ocp.dpip.evaluation import fd_hessian_of_jacobian
 from hvtfc.ocp.problem import FD_REL_STEP_JAC
 from hvtfc.pipeline.aero_loading import load_aero
 from hvtfc.thesis.problems import build_ocp, solve_ocp
@@ -60,7 +61,8 @@ def test_step_jacobians_and_hessians_match_the_array_path(cfg, tfc_aero, number)
     fx, fu = fast.jacobians(X, U)
     np.testing.assert_allclose(fx, gx, rtol=0.0, atol=1e-11 * np.abs(gx).max())
     np.testing.assert_allclose(fu, gu, rtol=0.0, atol=1e-11 * np.abs(gu).max())
-    H = _hess_by_arrays(lambda A, B: dyn.rk4_step(A, B, dt, jacobian=True)[1:], X, U, FD_REL_STEP_JAC)
+    H = fd_hessian_of_jacobian(lambda A, B, _k: dyn.rk4_step(A, B, dt, jacobian=True)[1:], X, U,
+                               np.arange(X.shape[0]), FD_REL_STEP_JAC)
     n = dyn.n
     for got, want in zip(fast.hessians(X, U, FD_REL_STEP_JAC),
                          (H[..., :n, :n], H[..., :n, n:], H[..., n:, n:]), strict=True):

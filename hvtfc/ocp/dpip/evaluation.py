@@ -22,7 +22,7 @@ from hvtfc.ocp.problem import (
     fd_vector_jacobian,
 )
 
-__all__ = ["Derivatives", "Evaluator", "Reject"]
+__all__ = ["Derivatives", "Evaluator", "Reject", "fd_hessian_of_jacobian"]
 
 Array = NDArray[np.float64]
 
@@ -83,6 +83,29 @@ def _finite(a: Array, what: str) -> Array:
 
 def _floats(arrays: Any) -> tuple[Array, ...]:
     return tuple(np.asarray(a, dtype=float) for a in arrays)
+
+
+def fd_hessian_of_jacobian(J: Any, X: Array, U: Array, k: Array, rel: float) -> Array:
+    """Central differences of a stage Jacobian ``J(X, U, k) -> (Fx (R, ..., n), Fu (R, ..., m))``.
+
+    Returns ``H (R, ..., n + m, n + m)`` over ``z = (x, u)``, symmetrised
+    (``½ (H + Hᵀ)``); the step of component j is ``rel · max(1, |z_j|)``
+    (:func:`~hvtfc.ocp.problem.fd_stage_jacobian`).
+
+    Args:
+        J: the stage Jacobian function.
+        X: states ``(R, n)``.
+        U: controls ``(R, m)``.
+        k: node indices ``(R,)``.
+        rel: relative step [-].
+    """
+    def Jz(Xs: Array, Us: Array, ks: Array) -> Array:
+        a, b = J(Xs, Us, ks)
+        return np.concatenate([np.asarray(a, float), np.asarray(b, float)], axis=-1)
+
+    Hx, Hu = fd_stage_jacobian(Jz, X, U, k, rel)  # (R, ..., nz, n), (R, ..., nz, m)
+    H = np.concatenate([Hx, Hu], axis=-1)  # (R, ..., nz, nz)
+    return 0.5 * (H + np.swapaxes(H, -1, -2))
 
 
 class Evaluator:
@@ -259,14 +282,7 @@ class Evaluator:
         rel = self.opts.fd_rel_step_hess
         if rel is None:
             rel = FD_REL_STEP_JAC if analytic else FD_REL_STEP_HESS
-
-        def Jz(Xs: Array, Us: Array, ks: Array) -> Array:
-            a, b = J(Xs, Us, ks)
-            return np.concatenate([np.asarray(a, float), np.asarray(b, float)], axis=-1)
-
-        Hx, Hu = fd_stage_jacobian(Jz, X, U, self.k, rel)  # (K, ..., nz, n), (K, ..., nz, m)
-        H = np.concatenate([Hx, Hu], axis=-1)  # (K, ..., nz, nz)
-        return 0.5 * (H + np.swapaxes(H, -1, -2))
+        return fd_hessian_of_jacobian(J, X, U, self.k, rel)
 
     def _dynamics_terms(self, Xs: Array, U: Array) -> tuple[Array, ...]:
         pb, n = self.pb, self.n
