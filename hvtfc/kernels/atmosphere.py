@@ -96,6 +96,45 @@ def freestream_derivs_k(params, z, v):
     return True, delta, phi, mach, ddz, dphidz, -0.5 * mach / phi * dphidz, 1.0 / a
 
 
+@njit
+def mach_batch_k(params, z, v):
+    """(ok, Mach, ∂M/∂z [1/ft], ∂M/∂v [s/ft]) of a batch of altitudes z [ft] and speeds v [ft/s].
+
+    ``ok`` is False (the rest unfinished) when a row is outside the atmosphere's range or not finite.
+    """
+    n = z.shape[0]
+    mach, dmdz, dmdv = np.empty(n), np.empty(n), np.empty(n)
+    for i in range(n):
+        ok, _, _, mach[i], _, _, dmdz[i], dmdv[i] = freestream_derivs_k(params, z[i], v[i])
+        if not ok:
+            return False, mach, dmdz, dmdv
+    return True, mach, dmdz, dmdv
+
+
+def mach_and_partials(atm, z, v) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Mach and its partials ∂M/∂z [1/ft], ∂M/∂v [s/ft] at altitudes z [ft] and speeds v [ft/s] (1-D).
+
+    Args:
+        atm: the :class:`~hvtfc.physics.atmosphere.Atmosphere`.
+        z: geometric altitudes ``(R,)`` [ft].
+        v: airspeeds ``(R,)`` [ft/s].
+
+    The batch runs in :func:`mach_batch_k`; where it cannot finish, the array path
+    (:meth:`~hvtfc.physics.atmosphere.Atmosphere.freestream`) evaluates the whole batch and
+    returns or raises what it always does.
+    """
+    z = np.ascontiguousarray(z, dtype=np.float64)
+    v = np.ascontiguousarray(v, dtype=np.float64)
+    try:
+        ok, mach, dmdz, dmdv = mach_batch_k(atmosphere_params(atm), z, v)
+    except FLOAT_ERRORS:  # only when the kernels run as Python (NUMBA_DISABLE_JIT)
+        ok = False
+    if ok:
+        return mach, dmdz, dmdv
+    fs = atm.freestream(z, v, derivatives=True)
+    return fs.mach, fs.dmach_dz, fs.dmach_dv
+
+
 def freestream_one(atm, z: float, v: float) -> tuple[float, float, float, float]:
     """(δ, φ, a [ft/s], Mach) at one altitude z [ft] and speed v [ft/s] of ``atm``.
 
@@ -120,4 +159,4 @@ def freestream_one(atm, z: float, v: float) -> tuple[float, float, float, float]
 
 
 __all__ = ["atmosphere_params", "dratios_one", "freestream_derivs_k", "freestream_k",
-           "freestream_one", "ratios_one"]
+           "freestream_one", "mach_and_partials", "mach_batch_k", "ratios_one"]

@@ -44,6 +44,7 @@ def _cases():
     return [
         ("atmosphere.freestream_k", atmosphere.freestream_k, (atm, 60_000.0, 5000.0)),
         ("atmosphere.freestream_derivs_k", atmosphere.freestream_derivs_k, (atm, 60_000.0, 5000.0)),
+        ("atmosphere.mach_batch_k", atmosphere.mach_batch_k, (atm, np.full(2, 60_000.0), np.full(2, 5000.0))),
         ("gasdynamics.turn_k", gasdynamics.turn_k, (5.0, 100.0, 400.0, 0.1, 1.4)),
         ("gasdynamics.pressure_and_slope_k", gasdynamics.pressure_and_slope_k, (5.0, 100.0, 0.1, 1.4)),
         ("panel.panel_k", panel.panel_k, (geom, 5.0, 0.05, 0.1, 100.0, 400.0, 1.4)),

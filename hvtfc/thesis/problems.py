@@ -36,6 +36,7 @@ import numpy as np
 from hvtfc._memory import check_fits
 from hvtfc.dynamics import IALPHA, IV, IX, IZ, Dynamics, dynamics_from_config
 from hvtfc.errors import DomainError, InputError
+from hvtfc.kernels.atmosphere import mach_and_partials
 from hvtfc.ocp.compiled import CompiledStep
 from hvtfc.ocp.dpip import Options, Result, WarmStart, solve
 from hvtfc.ocp.problem import (
@@ -143,9 +144,8 @@ def _compiled_terms(fast: CompiledStep | None, setup) -> dict:
 
 
 def _mach_and_grad(dyn: Dynamics, X):
-    """Mach number of states ``(R, n)`` and its partials w.r.t. z [1/ft] and v [s/ft]."""
-    fs = dyn.aero.atmosphere.freestream(X[:, IZ], X[:, IV], derivatives=True)
-    return fs.mach, fs.dmach_dz, fs.dmach_dv
+    """Mach number of states ``(R, n)`` and its partials w.r.t. z [1/ft] and v [s/ft] (compiled batch)."""
+    return mach_and_partials(dyn.aero.atmosphere, X[:, IZ], X[:, IV])
 
 
 def _trimmed_domain_constraint(cfg, dyn: Dynamics):
