@@ -22,6 +22,8 @@ The surrogates' outputs are read by name (``lift``, ``drag``, ``moment``,
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 
 from hvtfc.aero.base import (
@@ -151,6 +153,35 @@ class MachTFCAero(AeroModel):
                 ts * (fs.dphi_dz * tr + phi * trg[0] * dmdz), ts * phi * trg[0] * dmdv, ts * phi * trg[1],
             ])
         return AeroResult(values, mach, jac)
+
+    def scaled(self, lift: float = 1.0, drag: float = 1.0) -> MachTFCAero:
+        """The same model with every lift multiplied by ``lift`` and every drag by ``drag``.
+
+        Args:
+            lift: factor on lift [-] (positive, finite).
+            drag: factor on drag [-] (positive, finite).
+
+        The fits are linear in their weights, so scaling the lift and drag rows of ξ
+        (full-state and trimmed fits) scales the values and their derivatives exactly, on
+        the array path and in the compiled kernels alike. Moment, δe_trim and
+        temperatures are unchanged. Guidance uses it to fly its plans with the force
+        levels it has measured.
+        """
+        for name, f in (("lift", lift), ("drag", drag)):
+            if not (np.isfinite(f) and f > 0.0):
+                raise InputError(f"the {name} factor must be positive and finite, got {f!r}")
+        if lift == 1.0 and drag == 1.0:
+            return self
+
+        def rows(tfc, il, idr):
+            xi = np.array(tfc.xi, dtype=float)
+            xi[il] *= lift
+            xi[idr] *= drag
+            return dataclasses.replace(tfc, xi=xi)
+
+        return MachTFCAero(self.vehicle, self.atmosphere, rows(self.full_tfc, *self._full_idx[:2]),
+                           self.temperature_tfc, rows(self.trimmed_tfc, *self._trimmed_idx[:2]),
+                           self.t_sl, self.smooth_temperature)
 
     # -- one condition: the compiled kernels of hvtfc.kernels.tfc_aero ---------
     def kernel_pack(self) -> tuple:
