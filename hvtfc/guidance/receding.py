@@ -21,7 +21,12 @@ The problem itself comes from a *planner* (the thesis's OCPs are one,
   feedback) and the plan's α at the nodes (the feedback's reference);
 - optionally ``fallback(options) -> (Options, barrier_floor) | None``: the
   settings of a second attempt when a re-plan does not converge (e.g. the
-  Gauss–Newton Hessian from a larger barrier), or None for no second attempt.
+  Gauss–Newton Hessian from a larger barrier), or None for no second attempt;
+- optionally ``observe(x, u, lift, drag)``: called before every re-plan but
+  the first with the plant's state, the control flown there and the lift and
+  drag the vehicle senses (:meth:`~hvtfc.guidance.plant.Plant.sensed`, what
+  its accelerometers measure), e.g. to estimate how far the truth's forces
+  are from the model's.
 
 A re-plan that does not converge (after its fallback attempt) is *failed*:
 it is counted (``Flight.replan_ok``) and the vehicle keeps flying the last
@@ -38,6 +43,7 @@ import numpy as np
 
 from hvtfc.errors import DomainError, HvtfcError
 from hvtfc.guidance.warm import Plan, warm_solve
+from hvtfc.ocp.dpip.result import STOP_ITER
 
 
 @dataclass
@@ -85,11 +91,16 @@ def _start_flight(plant, x0, n_nodes: int, m: int) -> Flight:
     return fl
 
 
-def _fly_intervals(plant, planner, fl: Flight, plan: Plan, first: int, count: int) -> np.ndarray:
-    """Fly node intervals ``first .. first + count − 1`` with ``plan``'s controls; returns the state."""
+def _fly_intervals(plant, planner, fl: Flight, plan: Plan, first: int,
+                   count: int) -> tuple[np.ndarray, tuple[float, float]]:
+    """Fly node intervals ``first .. first + count − 1`` with ``plan``'s controls.
+
+    Returns the state reached and the last interval's references there: the plan's control
+    (Q [rad/s] or δe [rad]) and its α at the end node [rad].
+    """
     times = planner.times
     u, alpha = planner.references(plan)
-    x = fl.states[-1]
+    x, ref = fl.states[-1], (float("nan"), float("nan"))
     for j in range(first, first + count):
         k = j - plan.start
         seg, st = plant.fly_interval(x, times[j], times[j + 1], float(u[k]), float(alpha[k]),
@@ -97,20 +108,34 @@ def _fly_intervals(plant, planner, fl: Flight, plan: Plan, first: int, count: in
         fl.states.extend(seg)
         fl.times.extend(st)
         x = seg[-1]
+        ref = (float(u[k]), float(alpha[k + 1]))
         fl.node_states[j + 1] = x
         fl.controls[j] = plan.U[k]
-    return x
+    return x, ref
 
 
 def _attempts(planner, x, j: int, guess: Plan, barrier_floor: float):
-    """The re-plan's solves: the planner's settings, then (not converged) its fallback's."""
+    """The re-plan's solves: the planner's settings, then (not converged) its fallback's.
+
+    A first attempt that only ran out of iterations hands its last iterate (controls, duals,
+    barrier) to the fallback's settings, which continue from there (cheap where the first was
+    crawling close to the solution). Failing that, or after any other failure, the fallback
+    starts again from ``guess`` with its barrier floor (far from the solution a larger barrier
+    lets the iterate move off the constraints).
+    """
     problem, options = planner.problem(x[:planner.n], j, guess)
     res = warm_solve(problem, options, guess, barrier_floor)
     iterations, fallback = int(res.iterations), False
     second = planner.fallback(options) if not res.converged and hasattr(planner, "fallback") else None
-    if second is not None:
+    if second is None:
+        return res, iterations, fallback
+    fallback = True
+    if res.stop_reason == STOP_ITER and np.all(np.isfinite(res.U)):
+        res = warm_solve(problem, second[0], Plan.from_result(res, start=j), barrier_floor)
+        iterations += int(res.iterations)
+    if not res.converged:
         res = warm_solve(problem, second[0], guess, max(barrier_floor, second[1]))
-        iterations, fallback = iterations + int(res.iterations), True
+        iterations += int(res.iterations)
     return res, iterations, fallback
 
 
@@ -154,12 +179,16 @@ def fly_closed_loop(planner, plant, x0, nominal: Plan, replan_nodes: int,
     n_nodes = len(planner.times)
     fl = _start_flight(plant, x0, n_nodes, nominal.U.shape[1])
     plan, x, j = nominal, np.array(x0, dtype=float), 0
+    observe = getattr(planner, "observe", None)
     try:
         while j < n_nodes - 1:
             plan = _replan(planner, x, j, plan.shifted(j), barrier_floor, fl)
             r = min(replan_nodes, n_nodes - 1 - j)
-            x = _fly_intervals(plant, planner, fl, plan, j, r)
+            x, ref = _fly_intervals(plant, planner, fl, plan, j, r)
             j += r
+            if observe is not None and j < n_nodes - 1:
+                u_end = plant.control(*ref, x)
+                observe(x, u_end, *plant.sensed(x, u_end))
     except DomainError as exc:
         fl.error = str(exc)
     return fl

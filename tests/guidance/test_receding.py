@@ -46,17 +46,21 @@ def _plan(start: int, u: float, n_nodes: int = 5) -> Plan:
     return Plan(start, np.zeros((k + 1, 1)), np.full((k, 1), u), np.ones((k, 1)), np.ones((k, 1)), 1e-6)
 
 
-def _stub(converges):
-    """A solver whose re-plan at node j (attempt a) converges iff ``converges(j, a)``; its control is 10 + j."""
+def _stub(converges, failure: str = "iteration limit"):
+    """A solver whose re-plan at node j (attempt a) converges iff ``converges(j, a)``; its control is 10 + j.
+
+    A failed attempt stops with ``failure``; each call records (node, attempt, barrier floor, the
+    warm start's first control).
+    """
     calls = []
 
     def solve(problem, options, guess, barrier_floor=0.0):
         j, attempt = problem.start, options.attempt
-        calls.append((j, attempt, barrier_floor))
+        calls.append((j, attempt, barrier_floor, float(guess.U[0, 0])))
         p = _plan(j, 10.0 + j)
         ok = converges(j, attempt)
         return SimpleNamespace(X=p.X, U=p.U, s=p.s, y=p.y, mu=p.mu, converged=ok, iterations=3,
-                               stop_reason="converged" if ok else "iteration limit")
+                               stop_reason="converged" if ok else failure)
 
     return solve, calls
 
@@ -74,16 +78,37 @@ def test_a_failed_replan_keeps_the_last_good_plan_and_is_counted(monkeypatch):
     assert "node 2" in fl.replan_messages[2] and "iteration limit" in fl.replan_messages[2]
 
 
-def test_a_failed_first_attempt_is_solved_again_with_the_fallback(monkeypatch):
-    # every first attempt fails, every fallback converges: nothing fails, each re-plan used the fallback
+def test_a_first_attempt_out_of_iterations_is_continued_by_the_fallback(monkeypatch):
+    # every first attempt runs out of iterations, every fallback converges: the fallback starts from
+    # the first attempt's last iterate (its control 10 + j) at the loop's barrier floor (0)
     solve, calls = _stub(lambda j, a: a == "fallback")
     monkeypatch.setattr(receding, "warm_solve", solve)
     fl = fly_closed_loop(_Planner(with_fallback=True), _Integrator(), np.array([0.0]), _plan(0, 0.0), 2)
     assert fl.replan_ok == [True, True] and fl.replan_failures == 0
     assert fl.replan_fallback == [True, True] and fl.iterations == [6, 6]
-    assert [c[:2] for c in calls] == [(0, "first"), (0, "fallback"), (2, "first"), (2, "fallback")]
-    assert all(c[2] == 1e-3 for c in calls if c[1] == "fallback")
+    assert calls == [(0, "first", 0.0, 0.0), (0, "fallback", 0.0, 10.0),
+                     (2, "first", 0.0, 10.0), (2, "fallback", 0.0, 12.0)]
     np.testing.assert_array_equal(fl.controls[:, 0], [10.0, 10.0, 12.0, 12.0])
+
+
+def test_a_first_attempt_that_failed_otherwise_restarts_from_the_guess(monkeypatch):
+    # a line-search failure hands nothing on: the fallback starts from the shifted previous plan
+    # (node 0: the nominal's control 0; node 2: node 0's plan, 10) with its own barrier floor
+    solve, calls = _stub(lambda j, a: a == "fallback", failure="line-search failure")
+    monkeypatch.setattr(receding, "warm_solve", solve)
+    fl = fly_closed_loop(_Planner(with_fallback=True), _Integrator(), np.array([0.0]), _plan(0, 0.0), 2)
+    assert fl.replan_ok == [True, True] and fl.iterations == [6, 6]
+    assert calls == [(0, "first", 0.0, 0.0), (0, "fallback", 1e-3, 0.0),
+                     (2, "first", 0.0, 10.0), (2, "fallback", 1e-3, 10.0)]
+
+
+def test_a_failed_continuation_restarts_from_the_guess(monkeypatch):
+    # no attempt converges: out of iterations, the continuation, then the restart from the guess
+    solve, calls = _stub(lambda j, a: False)
+    monkeypatch.setattr(receding, "warm_solve", solve)
+    fl = fly_closed_loop(_Planner(with_fallback=True), _Integrator(), np.array([0.0]), _plan(0, -2.0), 4)
+    assert fl.replan_ok == [False] and fl.iterations == [9]
+    assert calls == [(0, "first", 0.0, -2.0), (0, "fallback", 0.0, 10.0), (0, "fallback", 1e-3, -2.0)]
 
 
 def test_when_no_replan_converges_the_nominal_plan_is_flown(monkeypatch):
