@@ -262,6 +262,8 @@ class ClosedLoopCfg:
     fallback_max_iter: int = bounded(1, 100_000)  # DPIP iteration limit of the second attempt
     terminal_weight: float = bounded(0.0, 1e12)  # re-plans' terminal penalty on the targets
     drift_gain: float = bounded(0.0, 10.0)  # re-plans aim the speed past v* by gain x drift rate x time left
+    force_estimate_gain: float = bounded(0.0, 1.0)  # filter gain of the measured lift/drag factors (0: off)
+    force_estimate_bounds: tuple[float, float] = bounded(0.01, 100.0, length=2)  # [lo, hi] a measured factor is clipped to [-]
     terminal_scale_ft: float = bounded(1e-6, 1e9)
     terminal_scale_fps: float = bounded(1e-6, 1e9)
     tol_altitude_ft: float = bounded(0.0, 1e9)  # success: terminal errors and margins within these
@@ -416,6 +418,10 @@ def _check_consistency(cfg: Config) -> None:
         )
     if cfg.atmosphere.z_min_ft >= cfg.atmosphere.z_max_ft:
         raise ConfigError(f"{src}: atmosphere.z_min_ft must be below atmosphere.z_max_ft")
+    lo, hi = cfg.closed_loop.force_estimate_bounds
+    if not lo <= 1.0 <= hi:
+        raise ConfigError(f"{src}: key 'closed_loop.force_estimate_bounds' = [{lo}, {hi}] must hold 1 "
+                          "(low <= 1 <= high)")
 
 
 #: configs shipped inside the package (``hvtfc/configs/NAME.toml``; the repository's ``configs/`` links to them).

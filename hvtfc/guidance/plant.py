@@ -149,14 +149,10 @@ class Plant:
             s: the state ``(n,)`` [ft, ft, rad, rad, ft/s(, rad/s)].
             u: the control: pitch rate Q [rad/s] (zero-moment) or elevon δe [rad] (full-state).
         """
-        _, z, theta, alpha, v = s[0], s[1], s[2], s[3], s[4]
-        gam = theta - alpha
+        z, v = s[1], s[4]
+        gam, va, gam_a, alpha_a = self._air(s)
         cg, sg = math.cos(gam), math.sin(gam)
         vx, vz = v * cg, v * sg
-        ax, az = vx, vz - self.wind_fps
-        va = math.hypot(ax, az)
-        gam_a = math.atan2(az, ax)
-        alpha_a = theta - gam_a
         m = self.aero.vehicle.mass
         if self.model == "zero-moment":
             lift, drag, _, t_max, mach = self.aero.point_trimmed(z, va, alpha_a)
@@ -173,6 +169,34 @@ class Plant:
             out.append(qdot)
         return out, mach, t_max
 
+    def _air(self, s) -> tuple[float, float, float, float]:
+        """(γ, air-relative speed [ft/s], its flight-path angle [rad], α [rad]) at state ``s``."""
+        theta, alpha, v = s[2], s[3], s[4]
+        gam = theta - alpha
+        ax, az = v * math.cos(gam), v * math.sin(gam) - self.wind_fps
+        gam_a = math.atan2(az, ax)
+        return gam, math.hypot(ax, az), gam_a, theta - gam_a
+
+    def sensed(self, s, u: float) -> tuple[float, float]:
+        """(lift, drag) [lbf/ft] the vehicle senses at state ``s``: its accelerometers' reading times the mass.
+
+        Args:
+            s: the state ``(n,)`` [ft, ft, rad, rad, ft/s(, rad/s)].
+            u: the control flown there: Q [rad/s] (zero-moment; unused) or the elevon δe [rad].
+        """
+        _, va, _, alpha_a = self._air(s)
+        if self.model == "zero-moment":
+            lift, drag, *_ = self.aero.point_trimmed(s[1], va, alpha_a)
+        else:
+            lift, drag, *_ = self.aero.point_full(s[1], va, alpha_a, u)
+        return float(lift), float(drag)
+
+    def control(self, u_plan: float, alpha_plan: float, s) -> float:
+        """The control flown at state ``s``: the plan's (zero-moment), or δe with the α feedback [rad]."""
+        if self.model == "zero-moment":
+            return u_plan
+        return u_plan + self.gain * (s[3] - alpha_plan)
+
     def _check(self, s, mach: float, t: float) -> None:
         lim = self.limits
         for name, val, (lo, hi) in (("altitude", s[1], lim.altitude), ("Mach", mach, lim.mach),
@@ -180,11 +204,6 @@ class Plant:
             if not (lo <= val <= hi) or not math.isfinite(val):
                 raise DomainError(f"the plant left its domain at t = {t:.3f} s: {name} {val:.6g} "
                                   f"outside [{lo:g}, {hi:g}]")
-
-    def _control(self, u_plan: float, alpha_plan: float, s) -> float:
-        if self.model == "zero-moment":
-            return u_plan
-        return u_plan + self.gain * (s[3] - alpha_plan)
 
     def fly_interval(self, s, t0: float, t1: float, u_plan: float, alpha0: float, alpha1: float):
         """Fly from ``t0`` to ``t1`` holding the plan's control; returns the states and times after each step.
@@ -221,14 +240,14 @@ class Plant:
     def _rk4(self, x, t, h, u_plan, a0, a1):
         """One RK4 step; the feedback's α reference is linear over the step (a0 → a1)."""
         am = 0.5 * (a0 + a1)
-        k1, mach, _ = self.rates(x, self._control(u_plan, a0, x))
+        k1, mach, _ = self.rates(x, self.control(u_plan, a0, x))
         self._check(x, mach, t)
         x2 = x + 0.5 * h * np.asarray(k1)
-        k2, _, _ = self.rates(x2, self._control(u_plan, am, x2))
+        k2, _, _ = self.rates(x2, self.control(u_plan, am, x2))
         x3 = x + 0.5 * h * np.asarray(k2)
-        k3, _, _ = self.rates(x3, self._control(u_plan, am, x3))
+        k3, _, _ = self.rates(x3, self.control(u_plan, am, x3))
         x4 = x + h * np.asarray(k3)
-        k4, _, _ = self.rates(x4, self._control(u_plan, a1, x4))
+        k4, _, _ = self.rates(x4, self.control(u_plan, a1, x4))
         xn = x + h / 6.0 * (np.asarray(k1) + 2.0 * np.asarray(k2) + 2.0 * np.asarray(k3) + np.asarray(k4))
         return xn
 

@@ -131,7 +131,36 @@ class OCPPlanner:
         self._drift = [0.0, 0.0]  # speed innovations summed [ft/s] over the time they built up in [s]
         self._last_start = -1
         self.elevon_plant = plant_model == "full-state" and self.number != 1
+        self.full_state_plant = plant_model == "full-state" or self.number == 1
+        self.force_factors = [1.0, 1.0]  # the estimated truth/model lift and drag factors [-]
         self._ocp0 = build_ocp(self.number, cfg, self.aero, zones=payload.zones)
+
+    def observe(self, x, u: float, lift: float, drag: float) -> None:
+        """Update the force factors from what the vehicle senses at state ``x``.
+
+        Args:
+            x: the plant's state ``(n,)`` [ft, ft, rad, rad, ft/s(, rad/s)].
+            u: the control flown there: Q [rad/s] (zero-moment plant) or δe [rad] (full-state).
+            lift: the sensed lift [lbf/ft]; drag: the sensed drag [lbf/ft].
+
+        Each measured factor (sensed ÷ the surrogate's value at the same state and control,
+        clipped to ``closed_loop.force_estimate_bounds``) enters the estimate through the
+        filter k ← k + g (measured − k), g = ``closed_loop.force_estimate_gain`` (0: off).
+        """
+        c = self.cfg.closed_loop
+        g = c.force_estimate_gain
+        if g <= 0.0:
+            return
+        z, alpha, v = float(x[IZ]), float(x[IALPHA]), float(x[IV])
+        if self.full_state_plant:
+            model = self.aero.point_full(z, v, alpha, float(u))
+        else:
+            model = self.aero.point_trimmed(z, v, alpha)
+        lo, hi = c.force_estimate_bounds
+        for i, (sensed, predicted) in enumerate(((lift, model[0]), (drag, model[1]))):
+            if predicted != 0.0 and np.isfinite(sensed):
+                measured = min(hi, max(lo, sensed / predicted))
+                self.force_factors[i] += g * (measured - self.force_factors[i])
 
     def _config_from(self, x0, start: int):
         cfg, s = self.cfg, _section(self.cfg, self.number)
@@ -193,7 +222,7 @@ class OCPPlanner:
         """
         cfg = self._config_from(x0, start)
         zones = zone_masks(self.cfg, guess.X[:, IX]) if self.number == 2 else None
-        ocp = build_ocp(self.number, cfg, self.aero, zones=zones)
+        ocp = build_ocp(self.number, cfg, self.guidance_aero(), zones=zones)
         problem = ocp.problem
         c = self.cfg.closed_loop
         if self.number != 1 and c.terminal_weight > 0.0:
@@ -208,6 +237,16 @@ class OCPPlanner:
         if len(self.times) - 1 - start <= c.full_hessian_stages:  # the end: a large residual, few stages
             opts = dataclasses.replace(opts, hessian="full")
         return problem, opts
+
+    def guidance_aero(self):
+        """The surrogate the re-plans fly: scaled by the estimated force factors (:meth:`observe`)."""
+        kl, kd = self.force_factors
+        if kl == 1.0 and kd == 1.0:
+            return self.aero
+        if not hasattr(self.aero, "scaled"):
+            raise HvtfcError(f"closed_loop.force_estimate_gain > 0 needs a model that scales its forces; "
+                             f"{self.aero.name!r} cannot (set the gain to 0)")
+        return self.aero.scaled(lift=kl, drag=kd)
 
     def fallback(self, options):
         """The second attempt of a re-plan that did not converge: ``(options, barrier floor)`` or None.

@@ -52,6 +52,10 @@ def test_large_density_error_is_brought_to_the_targets(ocp2_payload):
     assert abs(cl["velocity_fps"]) <= c.tol_velocity_fps, cl
     assert abs(cl["altitude_ft"]) * 10 < abs(o["altitude_ft"])
     assert abs(cl["velocity_fps"]) * 10 < abs(o["velocity_fps"])
+    # with the measured force factors the plans fly the truth's force levels: the last re-plans
+    # meet the targets as the surrogate's own solution would (measured 0.003 ft, 0.0002 ft/s)
+    assert c.force_estimate_gain > 0.0
+    assert abs(cl["altitude_ft"]) < 0.05 and abs(cl["velocity_fps"]) < 0.01, cl
     assert r["closed"]["zone_ft"] <= c.tol_zone_ft
     # every re-plan converged (so the case's success is not bought by flying stale plans)
     assert r["replan_failures"] == 0 and r["success"], r["error"]
@@ -110,3 +114,67 @@ def test_the_full_state_plant_follows_the_plan_with_the_alpha_feedback(ocp2_payl
     assert r["closed"]["states"].shape[1] == 6
     dev = np.abs(r["closed"]["node_states"][:, IZ] - p.nominal.X[:, IZ]).max()
     assert dev < 200.0, dev
+
+
+def test_the_sensed_forces_scale_with_the_truth_s_density_and_factors(ocp2_payload):
+    """At a fixed Mach the panel forces are linear in the pressure (and trim does not move):
+    5 % more density, lift × 1.1 and drag × 0.95 give sensed forces of exactly those ratios."""
+    from hvtfc.guidance import NOMINAL
+    from hvtfc.thesis.closed_loop import plant_for
+
+    d = dataclasses.replace(NOMINAL, density_scale=1.05, lift_factor=1.1, drag_factor=0.95)
+    x = np.array([1000.0, 61000.0, 0.03, 0.02, 4900.0])
+    lift0, drag0 = plant_for(ocp2_payload, NOMINAL).sensed(x, 0.0)
+    lift, drag = plant_for(ocp2_payload, d).sensed(x, 0.0)
+    assert lift == pytest.approx(1.05 * 1.1 * lift0, rel=1e-12)
+    assert drag == pytest.approx(1.05 * 0.95 * drag0, rel=1e-12)
+    # and they are the forces the plant's own rates fly with
+    plant = plant_for(ocp2_payload, d)
+    direct = plant.aero.point_trimmed(x[IZ], x[IV], x[3])
+    assert (lift, drag) == (pytest.approx(direct[0], rel=1e-15), pytest.approx(direct[1], rel=1e-15))
+
+
+def _planner(payload, gain: float):
+    from hvtfc.thesis.closed_loop import OCPPlanner
+
+    cl = dataclasses.replace(payload.cfg.closed_loop, force_estimate_gain=gain)
+    return OCPPlanner(dataclasses.replace(payload, cfg=dataclasses.replace(payload.cfg, closed_loop=cl)),
+                      "zero-moment")
+
+
+def test_the_force_factors_follow_the_measured_ratio_through_the_filter(ocp2_payload):
+    x = np.array([1000.0, 61000.0, 0.03, 0.02, 4900.0])
+    lift, drag, *_ = ocp2_payload.aero.point_trimmed(x[IZ], x[IV], x[3])
+    p = _planner(ocp2_payload, 1.0)
+    p.observe(x, 0.0, 1.2 * lift, 0.9 * drag)
+    assert p.force_factors == [pytest.approx(1.2, rel=1e-12), pytest.approx(0.9, rel=1e-12)]
+    scaled = p.guidance_aero().point_trimmed(x[IZ], x[IV], x[3])
+    assert scaled[0] == pytest.approx(1.2 * lift, rel=1e-12) and scaled[1] == pytest.approx(0.9 * drag, rel=1e-12)
+    p = _planner(ocp2_payload, 0.25)
+    for _ in range(2):
+        p.observe(x, 0.0, 1.2 * lift, 0.9 * drag)
+    assert p.force_factors[0] == pytest.approx(1.0 + 0.2 * (1 - 0.75**2), rel=1e-12)
+    lo, hi = p.cfg.closed_loop.force_estimate_bounds
+    p = _planner(ocp2_payload, 1.0)
+    p.observe(x, 0.0, 100.0 * lift, 1e-3 * drag)  # clipped to the bounds
+    assert p.force_factors == [hi, lo]
+    p = _planner(ocp2_payload, 0.0)  # off: the surrogate as it is
+    p.observe(x, 0.0, 1.2 * lift, 0.9 * drag)
+    assert p.force_factors == [1.0, 1.0] and p.guidance_aero() is ocp2_payload.aero
+
+
+def test_measured_force_factors_reach_a_speed_the_surrogate_alone_misses(ocp2_payload):
+    """10 % denser air: re-planning with the surrogate as it is ends 59 ft/s slow (the plans keep
+    expecting less drag than the truth has); with the factors measured in flight it ends within
+    0.01 ft/s (measured 0.006 ft/s, 0.04 ft), every re-plan converged."""
+    cfg = quiet_dispersions(ocp2_payload.cfg, density_scale=1.1)
+    errors = {}
+    for gain in (0.0, cfg.closed_loop.force_estimate_gain):
+        c = dataclasses.replace(cfg, closed_loop=dataclasses.replace(cfg.closed_loop, force_estimate_gain=gain))
+        r = fly_case(_with_cfg(ocp2_payload, c), 0)
+        assert r["closed"]["terminal_errors"] is not None, r["closed"]["error"]
+        errors[gain] = (r["closed"]["terminal_errors"], r)
+    blind, (measured, r) = errors[0.0][0], errors[cfg.closed_loop.force_estimate_gain]
+    assert blind["velocity_fps"] < -cfg.closed_loop.tol_velocity_fps, blind
+    assert abs(measured["velocity_fps"]) < 0.05 and abs(measured["altitude_ft"]) < 0.5, measured
+    assert r["replan_failures"] == 0 and r["success"], r["error"]

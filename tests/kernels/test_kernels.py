@@ -68,6 +68,25 @@ def test_freestream_one_falls_back_where_the_array_path_raises(atmosphere, z, v)
         atmosphere.freestream(z, v)
 
 
+def test_mach_batch_matches_freestream(atmosphere):
+    v = rng.uniform(500.0, 9000.0, ALTITUDES.size)
+    fs = atmosphere.freestream(ALTITUDES, v, derivatives=True)
+    got = katm.mach_and_partials(atmosphere, ALTITUDES, v)
+    for g, w in zip(got, (fs.mach, fs.dmach_dz, fs.dmach_dv), strict=True):
+        _close(g, w)
+
+
+@pytest.mark.parametrize("z, v", [(-1.0, 5000.0), (300_000.0, 5000.0), (math.nan, 5000.0)])
+def test_mach_batch_raises_what_freestream_raises(atmosphere, z, v):
+    zs, vs = np.array([60_000.0, z]), np.array([5000.0, v])
+    ok, *_ = katm.mach_batch_k(katm.atmosphere_params(atmosphere), zs, vs)
+    assert not ok
+    with pytest.raises((DomainError, InputError)) as array_error:
+        atmosphere.freestream(zs, vs, derivatives=True)
+    with pytest.raises(type(array_error.value), match=re.escape(str(array_error.value))):
+        katm.mach_and_partials(atmosphere, zs, vs)
+
+
 # --------------------------------------------------------------- gas dynamics
 def _turn_cases():
     mach = rng.uniform(1.05, 20.0, 300)
@@ -342,6 +361,29 @@ def test_tfc_model_kernels_match_the_array_path(tfc_aero):
         _close(vals, [trimmed[k][i] for k in ("lift", "drag", "elevon", "t_max")])
         want = np.stack([trimmed.jac[k][:, i] for k in ("lift", "drag", "elevon", "t_max")])
         _close_rows(jac, want)
+
+
+def test_a_scaled_tfc_model_scales_lift_and_drag_only(tfc_aero):
+    """ξ is linear: scaling the lift and drag weights scales those outputs and their partials
+    exactly, on the array path and in the kernels; moment, δe_trim and T_max stay."""
+    z, v, a, e = _tfc_points(10)
+    scaled = tfc_aero.scaled(lift=1.1, drag=0.9)
+    factor = {"lift": 1.1, "drag": 0.9}
+    for kind, args in (("full", (z, v, a, e)), ("trimmed", (z, v, a))):
+        base = getattr(tfc_aero, kind)(*args, derivatives=True)
+        got = getattr(scaled, kind)(*args, derivatives=True)
+        for key in base.jac:
+            _close(got[key], factor.get(key, 1.0) * np.asarray(base[key]))
+            _close_rows(got.jac[key], factor.get(key, 1.0) * np.asarray(base.jac[key]))
+    for i in range(z.size):
+        want = np.array(tfc_aero.point_trimmed(z[i], v[i], a[i])) * [1.1, 0.9, 1.0, 1.0, 1.0]
+        _close(scaled.point_trimmed(z[i], v[i], a[i]), want)
+        want = np.array(tfc_aero.point_full(z[i], v[i], a[i], e[i])) * [1.1, 0.9, 1.0, 1.0, 1.0]
+        _close(scaled.point_full(z[i], v[i], a[i], e[i]), want)
+    assert tfc_aero.scaled() is tfc_aero
+    for bad in (0.0, -1.0, math.nan, math.inf):
+        with pytest.raises(InputError, match="drag factor must be positive and finite"):
+            tfc_aero.scaled(drag=bad)
 
 
 def _close_rows(got, want):
