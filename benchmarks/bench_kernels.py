@@ -6,6 +6,9 @@ Rows (ratio = array path on one point / compiled kernel, both called from Python
   per input, 3 outputs (the full-state fit's shape; the built fit when the
   artifacts hold it, a synthetic one otherwise); baseline
   ``TFCSurrogate.evaluate(..., derivatives=1)`` on one-element arrays.
+  Timed: :func:`hvtfc.kernels.tfc.point_into_k` on a :func:`~hvtfc.kernels.tfc.point_pack`
+  (the point and the outputs live in the one array it takes); ``tuple_kernel_s`` is
+  ``derivatives_k``, which takes six arguments and returns three new arrays.
   Target 1 µs. The row also reports the kernel's time inside compiled code
   (``in_compiled_s``: a compiled loop calling it, no Python call overhead).
 - ``panel-point``: the panel method at one condition (lift, drag, moment,
@@ -17,6 +20,7 @@ Rows (ratio = array path on one point / compiled kernel, both called from Python
 
 from __future__ import annotations
 
+import functools
 import json
 import os
 import subprocess
@@ -75,14 +79,18 @@ def _tfc_row(artifacts, repeats):
     axes = ktfc.point_axes(s.domains, s.basis, DOMAIN_SLACK)
     xi_t = np.ascontiguousarray(s._xi_t)
     x = np.array([5.0, 0.05, -0.05])
-    ours = _per_call(lambda: ktfc.derivatives_k(axes, xi_t, x, True, 1), CALLS, repeats)
+    pack = ktfc.point_pack(axes, xi_t, True, 1)
+    px = ktfc.pack_views(pack)[0]
+    px[:] = x  # the point stays in the pack: each call reads it there and writes the outputs beside it
+    ours = _per_call(functools.partial(ktfc.point_into_k, pack), CALLS, repeats)
+    tuple_call = _per_call(lambda: ktfc.derivatives_k(axes, xi_t, x, True, 1), CALLS, repeats)
     one = [np.array([5.0]), np.array([0.05]), np.array([-0.05])]
     base = _per_call(lambda: s.evaluate(*one, derivatives=1), 500, repeats)
     _in_compiled(axes, xi_t, x.copy(), 10)
     inside = median_time(lambda: _in_compiled(axes, xi_t, x.copy(), CALLS), repeats, warmup=0) / CALLS
-    return row("TFC value + gradient, one point, 3 inputs N_L = 6, 3 outputs (compiled kernel)", ours,
+    return row("TFC value + gradient, one point, 3 inputs N_L = 6, 3 outputs (compiled, one-array entry)", ours,
                "TFCSurrogate.evaluate on one point (numpy array path)", base, 1e-6, id="tfc-point-grad",
-               in_compiled_s=inside)
+               in_compiled_s=inside, tuple_kernel_s=tuple_call)
 
 
 def _panel_row(cfg, repeats):

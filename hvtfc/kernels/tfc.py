@@ -105,13 +105,6 @@ def values_k(axes, xi_t, x, strict):
 
 
 @njit
-def _axpy(w, x, y):
-    """y += w x (contiguous blocks: the loop vectorises)."""
-    for s in range(y.size):
-        y[s] += w * x[s]
-
-
-@njit
 def workspace(axes, n_out, order):
     """(work ``(2, K·S)``, ids ``(2, 2, K)``, rows ``(d, 3, N_max)``) for :func:`derivatives_into`.
 
@@ -144,13 +137,15 @@ def derivatives_into(axes, xi_t, x, strict, order, work, ids, rows, val, grad, h
     src = xi_t.reshape(-1)
     n0 = int(axes[0, 4])
     size = src.size // n0
-    first = work[0]
-    first[:(order + 1) * size] = 0.0
+    # index loops, not slices: a view per block costs more than the block's arithmetic
+    for t in range((order + 1) * size):
+        work[0, t] = 0.0
     for i in range(n0):  # the first input: one pass over ξ for all orders
         base = i * size
-        blk = src[base:base + size]
         for o in range(order + 1):
-            _axpy(rows[0, o, i], blk, first[o * size:(o + 1) * size])
+            w, off = rows[0, o, i], o * size
+            for s in range(size):
+                work[0, off + s] += w * src[base + s]
     # one partial tensor per multi-index; ids[., 0/1, k] are its derivative axes (a ≤ b, -1: none)
     for o in range(order + 1):
         ids[0, 0, o] = -1 if o == 0 else 0
@@ -160,7 +155,6 @@ def derivatives_into(axes, xi_t, x, strict, order, work, ids, rows, val, grad, h
         n = int(axes[j, 4])
         size //= n
         nxt = 1 - cur
-        inp, out = work[cur], work[nxt]
         k_new = 0
         for k in range(k_now):
             a0, b0 = ids[cur, 0, k], ids[cur, 1, k]
@@ -168,11 +162,12 @@ def derivatives_into(axes, xi_t, x, strict, order, work, ids, rows, val, grad, h
             off_in = k * size * n
             for o in range(order - used + 1):
                 off = k_new * size
-                out[off:off + size] = 0.0
-                dst = out[off:off + size]
+                for s in range(size):
+                    work[nxt, off + s] = 0.0
                 for i in range(n):
-                    base = off_in + i * size
-                    _axpy(rows[j, o, i], inp[base:base + size], dst)
+                    w, base = rows[j, o, i], off_in + i * size
+                    for s in range(size):
+                        work[nxt, off + s] += w * work[cur, base + s]
                 a, b = a0, b0
                 if o >= 1:
                     if a < 0:
@@ -215,6 +210,77 @@ def derivatives_k(axes, xi_t, x, strict, order):
     if not ok:
         val[:] = np.nan
     return ok, val, grad, hess
+
+
+_PACK_HEADER = 12
+
+
+def point_pack(axes: np.ndarray, xi_t: np.ndarray, strict: bool, order: int = 1) -> np.ndarray:
+    """One flat float array for :func:`point_into_k`: the fit, its workspace, the input and the outputs.
+
+    Args:
+        axes: :func:`point_axes` ``(d, 5)``.
+        xi_t: the fit's coefficients ``(∏N, n_outputs)``.
+        strict: fail outside the accepted intervals instead of extrapolating.
+        order: 0, 1 (also the gradient) or 2 (also the Hessian).
+
+    Layout: a header (d, n_outputs, order, strict, then the offsets of axes, ξ, work, rows, x,
+    values, gradient, Hessian), then those blocks. :func:`pack_views` gives the input and output
+    blocks as arrays; one array crosses from Python into compiled code far faster than eleven.
+    """
+    axes = np.ascontiguousarray(axes, dtype=np.float64)
+    xi_t = np.ascontiguousarray(xi_t, dtype=np.float64)
+    d, n_out = axes.shape[0], xi_t.shape[1]
+    work, _, rows = workspace(axes, n_out, order)
+    sizes = (axes.size, xi_t.size, work.size, rows.size, d, n_out, n_out * d, n_out * d * d)
+    offsets = _PACK_HEADER + np.concatenate([[0], np.cumsum(sizes)[:-1]])
+    pack = np.zeros(_PACK_HEADER + sum(sizes))
+    pack[:4] = d, n_out, order, float(bool(strict))
+    pack[4:_PACK_HEADER] = offsets
+    pack[int(offsets[0]):int(offsets[0]) + axes.size] = axes.reshape(-1)
+    pack[int(offsets[1]):int(offsets[1]) + xi_t.size] = xi_t.reshape(-1)
+    return pack
+
+
+def pack_views(pack: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """(x ``(d,)``, values ``(n_out,)``, gradient ``(n_out, d)``, Hessian ``(n_out, d, d)``): views into ``pack``.
+
+    Args:
+        pack: :func:`point_pack`'s array. Write the point into ``x`` (the inputs' units), call
+            :func:`point_into_k`, read the outputs (output units, per input unit).
+    """
+    d, n_out = int(pack[0]), int(pack[1])
+    at = [int(o) for o in pack[4:_PACK_HEADER]]
+    return (pack[at[4]:at[4] + d], pack[at[5]:at[5] + n_out],
+            pack[at[6]:at[6] + n_out * d].reshape(n_out, d),
+            pack[at[7]:at[7] + n_out * d * d].reshape(n_out, d, d))
+
+
+@njit
+def point_into_k(pack):
+    """The fit of a :func:`point_pack` at the point in its ``x`` block; outputs into its blocks.
+
+    Returns ok (False: outside (strict) or not finite; the values are then NaN). The whole
+    call takes one array, allocates only a few indices, and returns one bool: the form for
+    calling one point at a time from Python.
+    """
+    d, n_out, order, strict = int(pack[0]), int(pack[1]), int(pack[2]), pack[3] != 0.0
+    o_ax, o_xi, o_work, o_rows, o_x, o_val, o_grad, o_hess = (
+        int(pack[4]), int(pack[5]), int(pack[6]), int(pack[7]), int(pack[8]), int(pack[9]),
+        int(pack[10]), int(pack[11]))
+    axes = pack[o_ax:o_xi].reshape(d, 5)
+    xi_t = pack[o_xi:o_work].reshape((o_work - o_xi) // n_out, n_out)
+    work = pack[o_work:o_rows].reshape(2, (o_rows - o_work) // 2)
+    rows = pack[o_rows:o_x].reshape(d, 3, (o_x - o_rows) // (3 * d))
+    kmax = 1 + (d if order >= 1 else 0) + (d * (d + 1) // 2 if order >= 2 else 0)
+    ids = np.full((2, 2, kmax), -1)
+    val = pack[o_val:o_grad]
+    grad = pack[o_grad:o_hess].reshape(n_out, d)
+    hess = pack[o_hess:o_hess + n_out * d * d].reshape(n_out, d, d)
+    ok = derivatives_into(axes, xi_t, pack[o_x:o_val], strict, order, work, ids, rows, val, grad, hess)
+    if not ok:
+        val[:] = np.nan
+    return ok
 
 
 def values_one(axes, xi_t: np.ndarray, values, strict: bool) -> np.ndarray:
@@ -260,4 +326,5 @@ def derivatives_one(axes, xi_t: np.ndarray, values, strict: bool, order: int = 1
     return val, grad, hess
 
 
-__all__ = ["derivatives_into", "derivatives_k", "derivatives_one", "legendre_one", "point_axes", "values_k", "values_one", "workspace"]
+__all__ = ["derivatives_into", "derivatives_k", "derivatives_one", "legendre_one", "pack_views", "point_axes",
+           "point_into_k", "point_pack", "values_k", "values_one", "workspace"]

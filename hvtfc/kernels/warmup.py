@@ -53,6 +53,7 @@ def _cases():
         ("panel.direct_trimmed_k", panel.direct_trimmed_k, (geom, atm, 60_000.0, 5000.0, 0.05, 1.4)),
         ("tfc.values_k", tfc.values_k, (axes3, xi3, np.array([5.0, 0.0, 0.0]), True)),
         ("tfc.derivatives_k", tfc.derivatives_k, (axes3, xi3, np.array([5.0, 0.0, 0.0]), True, 2)),
+        ("tfc.point_into_k", tfc.point_into_k, (tfc.point_pack(axes3, xi3, True, 1),)),
         ("lookup.interpolate_k", lookup.interpolate_k, (lax, np.ones((2, 25)), np.array([5.0, 0.0]), True, 1e-12)),
         ("tfc_aero.point_full_k", tfc_aero.point_full_k, (pack, 60_000.0, 5000.0, 0.05, 0.1)),
         ("tfc_aero.point_trimmed_k", tfc_aero.point_trimmed_k, (pack, 60_000.0, 5000.0, 0.05)),

@@ -38,7 +38,7 @@ import numpy as np
 
 from hvtfc.errors import DomainError, InputError
 from hvtfc.kernels import KernelFallback
-from hvtfc.kernels.tfc import point_axes, values_one
+from hvtfc.kernels.tfc import point_axes, point_pack, values_one
 from hvtfc.surrogates.blocked import evaluate_blocked, unit
 from hvtfc.surrogates.legendre import cgl_nodes, legendre_rows, to_unit
 
@@ -344,6 +344,19 @@ class TFCSurrogate:
     def __call__(self, *inputs, derivatives: int = 0, outside: str | None = None):
         """Same as :meth:`evaluate`."""
         return self.evaluate(*inputs, derivatives=derivatives, outside=outside)
+
+    def point_pack(self, order: int = 1) -> np.ndarray:
+        """The fit as one array for :func:`hvtfc.kernels.tfc.point_into_k` (one point per call, from Python).
+
+        Args:
+            order: 0 (values), 1 (and the gradient) or 2 (and the Hessian).
+
+        Strict (not ok outside the accepted intervals) unless the fit extrapolates;
+        :func:`hvtfc.kernels.tfc.pack_views` gives the input and output blocks.
+        """
+        if order not in (0, 1, 2):
+            raise InputError(f"order must be 0, 1 or 2, got {order!r}")
+        return point_pack(self._point_axes, self._xi_t, self.outside != "extrapolate", order)
 
     def evaluate_point(self, *values: float) -> np.ndarray:
         """Values ``(n_outputs,)`` at one point given as d Python floats (physical units).

@@ -268,6 +268,15 @@ def test_tfc_derivatives_match_evaluate(basis, doms):
             np.testing.assert_array_equal(low[0], got[0])
             if order == 1:
                 np.testing.assert_array_equal(low[1], got[1])
+    for order in (0, 1, 2):  # the one-array entry computes the same numbers, to the bit
+        pack = ktfc.point_pack(axes, s._xi_t, True, order)
+        x, val, grad, hess = ktfc.pack_views(pack)
+        for p in pts[:5]:
+            x[:] = p
+            assert ktfc.point_into_k(pack)
+            want = ktfc.derivatives_one(axes, s._xi_t, p, True, order)
+            for g, w in zip((val, grad, hess)[:order + 1], want, strict=False):
+                np.testing.assert_array_equal(g, w)
 
 
 def test_tfc_derivatives_fall_back_where_the_array_path_raises(surrogate):
@@ -278,6 +287,11 @@ def test_tfc_derivatives_fall_back_where_the_array_path_raises(surrogate):
             ktfc.derivatives_one(axes, surrogate._xi_t, p, strict, 1)
     with pytest.raises((DomainError, InputError)):
         surrogate.evaluate(8.0, 0.0, 0.0, derivatives=1)
+    pack = surrogate.point_pack(1)  # the fit's own strictness: it raises outside
+    x, val, _, _ = ktfc.pack_views(pack)
+    for p in ([8.0, 0.0, 0.0], [math.nan, 0.0, 0.0]):
+        x[:] = p
+        assert not ktfc.point_into_k(pack) and np.isnan(val).all()
 
 
 # ------------------------------------------------------- compiled lookup interpolation
