@@ -198,6 +198,29 @@ class MachTFCAero(AeroModel):
             self.__dict__["_pack"] = pack
         return pack
 
+    def forces_pack(self) -> np.ndarray:
+        """A :meth:`kernel_pack` for the equations of motion only, built once.
+
+        Its lift, drag and moment are the model's (the full-state fit whole, the trimmed fit's
+        lift and drag columns); it drops the columns the rates never read (δe_trim and the
+        temperature ratios), so each kernel call contracts ξ over two or three outputs instead
+        of six. Its δe_trim and T_max are NOT the model's: use :meth:`kernel_pack` for those.
+        """
+        pack = self.__dict__.get("_forces_pack")
+        if pack is None:
+            il, idr = self._trimmed_idx[:2]
+            fits = (self.full_tfc, self.temperature_tfc, self.trimmed_tfc)
+            strict = [int(f.outside != "extrapolate") for f in fits]
+            cols = ((0, 1, 2), (self._temp_idx[0],), (il, idr))  # full: its own order via the indices
+            xi = [np.ascontiguousarray(self.full_tfc._xi_t, dtype=np.float64),
+                  np.ascontiguousarray(self.temperature_tfc._xi_t[:, list(cols[1])], dtype=np.float64),
+                  np.ascontiguousarray(self.trimmed_tfc._xi_t[:, list(cols[2])], dtype=np.float64)]
+            ints = np.array([*self._full_idx, 0, 0, 0, 0, 1, 0, 0, 1, 0, 1, *strict], dtype=np.int64)
+            pack = make_pack(atmosphere_params(self.atmosphere),
+                             [(f._point_axes, x) for f, x in zip(fits, xi, strict=True)], ints, self.t_sl)
+            self.__dict__["_forces_pack"] = pack
+        return pack
+
     def point_full(self, z, v, alpha, elevon):
         try:
             ok, lift, drag, mom, t_max, mach = point_full_k(self.kernel_pack(), float(z), float(v),

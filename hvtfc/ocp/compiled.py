@@ -43,7 +43,7 @@ class CompiledStep:
         self.dyn = dyn
         self.dt = float(dt)
         self.full = type(dyn) is FullState
-        self._args = (dyn.aero.kernel_pack(), self.full, float(dyn.mass),
+        self._args = (dyn.aero.forces_pack(), self.full, float(dyn.mass),
                       float(dyn.iyy) if self.full else 0.0, float(dyn.g), self.dt)
 
     @classmethod
