@@ -260,6 +260,7 @@ class ClosedLoopCfg:
     fallback_hessian: str = bounded(choices=("full", "gauss-newton", "problem", "none"))  # 2nd attempt
     fallback_barrier: float = bounded(0.0, 1e3)  # smallest barrier the second attempt starts from
     fallback_max_iter: int = bounded(1, 100_000)  # DPIP iteration limit of the second attempt
+    cold_start: bool = bounded()  # a re-plan whose warm attempts fail is solved once more from the OCP's cold start
     terminal_weight: float = bounded(0.0, 1e12)  # re-plans' terminal penalty on the targets
     drift_gain: float = bounded(0.0, 10.0)  # re-plans aim the speed past v* by gain x drift rate x time left
     force_estimate_gain: float = bounded(0.0, 1.0)  # filter gain of the measured lift/drag factors (0: off)
@@ -348,6 +349,10 @@ def _convert(src: str, key: str, value, typ, md):
         return _build(typ, value, src, key + ".")
     if typ in (int, float):
         return _check_number(src, key, value, typ, md)
+    if typ is bool:
+        if not isinstance(value, bool):
+            raise _fail(src, key, value, "true or false")
+        return value
     if typ is str:
         if not isinstance(value, str):
             raise _fail(src, key, value, "a string")

@@ -62,6 +62,20 @@ def test_bad_choice_and_list_length(tmp_path):
         load_config(p)
 
 
+def test_a_switch_is_a_toml_boolean_and_the_estimate_bounds_hold_one(tmp_path):
+    p = write(tmp_path, DEFAULT.replace("cold_start = true ", 'cold_start = "yes" '))
+    with pytest.raises(ConfigError, match=r"'closed_loop\.cold_start' = 'yes' is invalid; expected true or false"):
+        load_config(p)
+    p = write(tmp_path, DEFAULT.replace("cold_start = true ", "cold_start = 1 "))
+    with pytest.raises(ConfigError, match="expected true or false"):
+        load_config(p)
+    assert load_config(write(tmp_path, DEFAULT.replace("cold_start = true ", "cold_start = false "))
+                       ).closed_loop.cold_start is False
+    p = write(tmp_path, DEFAULT.replace("force_estimate_bounds = [0.5, 2.0]", "force_estimate_bounds = [1.1, 2.0]"))
+    with pytest.raises(ConfigError, match=r"force_estimate_bounds' = \[1\.1, 2\.0\] must hold 1"):
+        load_config(p)
+
+
 def test_not_toml_and_missing_file(tmp_path):
     with pytest.raises(ConfigError, match="not valid TOML"):
         load_config(write(tmp_path, "this is [not toml"))

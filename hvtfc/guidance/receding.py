@@ -22,6 +22,9 @@ The problem itself comes from a *planner* (the thesis's OCPs are one,
 - optionally ``fallback(options) -> (Options, barrier_floor) | None``: the
   settings of a second attempt when a re-plan does not converge (e.g. the
   Gauss–Newton Hessian from a larger barrier), or None for no second attempt;
+- optionally ``cold_start() -> (U0, Options) | None``: the last attempt of a
+  re-plan whose warm attempts all failed (e.g. the open-loop problem's own
+  initial controls and settings);
 - optionally ``observe(x, u, lift, drag)``: called before every re-plan but
   the first with the plant's state, the control flown there and the lift and
   drag the vehicle senses (:meth:`~hvtfc.guidance.plant.Plant.sensed`, what
@@ -43,6 +46,7 @@ import numpy as np
 
 from hvtfc.errors import DomainError, HvtfcError
 from hvtfc.guidance.warm import Plan, warm_solve
+from hvtfc.ocp import dpip
 from hvtfc.ocp.dpip.result import STOP_ITER
 
 
@@ -121,7 +125,8 @@ def _attempts(planner, x, j: int, guess: Plan, barrier_floor: float):
     barrier) to the fallback's settings, which continue from there (cheap where the first was
     crawling close to the solution). Failing that, or after any other failure, the fallback
     starts again from ``guess`` with its barrier floor (far from the solution a larger barrier
-    lets the iterate move off the constraints).
+    lets the iterate move off the constraints). If that fails too and the planner has a
+    ``cold_start()``, the problem is solved once more from its own cold start.
     """
     problem, options = planner.problem(x[:planner.n], j, guess)
     res = warm_solve(problem, options, guess, barrier_floor)
@@ -136,6 +141,13 @@ def _attempts(planner, x, j: int, guess: Plan, barrier_floor: float):
     if not res.converged:
         res = warm_solve(problem, second[0], guess, max(barrier_floor, second[1]))
         iterations += int(res.iterations)
+    cold = planner.cold_start() if not res.converged and hasattr(planner, "cold_start") else None
+    if cold is not None:
+        try:
+            res = dpip.solve(problem, cold[0], cold[1])
+            iterations += int(res.iterations)
+        except HvtfcError:  # the cold start's own rollout leaves the domain: the warm attempts' result stands
+            pass
     return res, iterations, fallback
 
 

@@ -231,6 +231,7 @@ class OCPPlanner:
                                            c.terminal_scale_fps, self.n)
             problem = dataclasses.replace(problem, terminal_cost=lf, terminal_cost_grad=lg,
                                           terminal_cost_hess=lh)
+        self._cold = (ocp.u0, dataclasses.replace(ocp.options, kkt_tol=c.replan_kkt_tol))
         opts = dataclasses.replace(ocp.options, max_iter=c.replan_max_iter, kkt_tol=c.replan_kkt_tol)
         if c.replan_hessian != "problem":
             opts = dataclasses.replace(opts, hessian=c.replan_hessian)
@@ -264,6 +265,17 @@ class OCPPlanner:
         hessian = options.hessian if c.fallback_hessian == "problem" else c.fallback_hessian
         return (dataclasses.replace(options, hessian=hessian, max_iter=c.fallback_max_iter),
                 float(c.fallback_barrier))
+
+    def cold_start(self):
+        """The last attempt of a re-plan every warm attempt failed: ``(U0, options)`` or None.
+
+        The open-loop OCP's own start (its initial controls, barrier, Hessian and iteration
+        limit) for the last problem :meth:`problem` built, at ``closed_loop.replan_kkt_tol``;
+        None when ``closed_loop.cold_start`` is off.
+        """
+        if not self.cfg.closed_loop.cold_start or getattr(self, "_cold", None) is None:
+            return None
+        return self._cold
 
     def references(self, plan: Plan):
         """Per interval the control the plant flies, and the plan's α at the nodes.

@@ -154,3 +154,25 @@ def test_the_speed_target_leads_by_the_drift_still_to_come():
     x[4] = 3_800.0 - 5.0
     assert p.speed_drift(x, 6, _predicted(2, 6, 3_800.0)) == pytest.approx(-0.5)
     assert _drift_planner(gain=0.0).replan_targets(x, 6, _predicted(4, 6, 0.0))["velocity_fps"] == 3_500.0
+
+
+def test_a_replan_whose_warm_attempts_fail_is_solved_once_more_cold(monkeypatch):
+    # every warm attempt fails; the planner's cold start (its own controls) converges: nothing fails
+    solve, calls = _stub(lambda j, a: False, failure="line-search failure")
+    monkeypatch.setattr(receding, "warm_solve", solve)
+    cold = []
+
+    def cold_solve(problem, U0, options):
+        cold.append((problem.start, float(U0[0, 0]), options.attempt))
+        p = _plan(problem.start, -5.0)
+        return SimpleNamespace(X=p.X, U=p.U, s=p.s, y=p.y, mu=p.mu, converged=True, iterations=7,
+                               stop_reason="converged")
+
+    monkeypatch.setattr(receding.dpip, "solve", cold_solve)
+    planner = _Planner(with_fallback=True)
+    planner.cold_start = lambda: (np.full((4, 1), 0.5), SimpleNamespace(attempt="cold"))
+    fl = fly_closed_loop(planner, _Integrator(), np.array([0.0]), _plan(0, 0.0), 2)
+    assert fl.replan_ok == [True, True] and fl.replan_failures == 0
+    assert fl.iterations == [13, 13]  # 3 (first) + 3 (fallback from the guess) + 7 (cold)
+    assert cold == [(0, 0.5, "cold"), (2, 0.5, "cold")]
+    np.testing.assert_array_equal(fl.controls[:, 0], [-5.0] * 4)
