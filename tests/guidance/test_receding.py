@@ -175,4 +175,5 @@ def test_a_replan_whose_warm_attempts_fail_is_solved_once_more_cold(monkeypatch)
     assert fl.replan_ok == [True, True] and fl.replan_failures == 0
     assert fl.iterations == [13, 13]  # 3 (first) + 3 (fallback from the guess) + 7 (cold)
     assert cold == [(0, 0.5, "cold"), (2, 0.5, "cold")]
+    assert [c[:3] for c in calls] == [(0, "first", 0.0), (0, "fallback", 1e-3), (2, "first", 0.0), (2, "fallback", 1e-3)]
     np.testing.assert_array_equal(fl.controls[:, 0], [-5.0] * 4)
