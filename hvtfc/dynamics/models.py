@@ -44,7 +44,7 @@ from hvtfc.aero import AeroModel, AeroResult
 from hvtfc.dynamics.rk4 import rk4_step
 from hvtfc.errors import DomainError, InputError
 from hvtfc.kernels import KernelFallback
-from hvtfc.kernels.atmosphere import freestream_one, mach_and_partials
+from hvtfc.kernels.atmosphere import freestream_one
 from hvtfc.kernels.dynamics import full_state_rates, rk4_one, zero_moment_rates
 
 FULL_STATE_NAMES = ("x", "z", "theta", "alpha", "v", "q")
@@ -234,7 +234,7 @@ class Dynamics:
         if lim.mach is not None and not bad.all():
             ok = ~bad
             mach = np.full(b, 0.5 * (lim.mach[0] + lim.mach[1]))
-            mach[ok] = mach_and_partials(self.aero.atmosphere, x2[ok, IZ], x2[ok, IV])[0]
+            mach[ok] = self.aero.atmosphere.mach(x2[ok, IZ], x2[ok, IV])
             checks.append((mach, lim.mach, "Mach", ""))
             masks.append(~((mach >= lim.mach[0]) & (mach <= lim.mach[1])))
             bad |= masks[-1]

@@ -192,7 +192,13 @@ class Plant:
         return float(lift), float(drag)
 
     def control(self, u_plan: float, alpha_plan: float, s) -> float:
-        """The control flown at state ``s``: the plan's (zero-moment), or δe with the α feedback [rad]."""
+        """The control flown at state ``s``: the plan's (zero-moment), or δe with the α feedback [rad].
+
+        Args:
+            u_plan: the plan's control: Q [rad/s] (zero-moment) or its (trim) elevon [rad].
+            alpha_plan: the plan's α at that time [rad] (the feedback's reference).
+            s: the state ``(n,)`` [ft, ft, rad, rad, ft/s(, rad/s)].
+        """
         if self.model == "zero-moment":
             return u_plan
         return u_plan + self.gain * (s[3] - alpha_plan)

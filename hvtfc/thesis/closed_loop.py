@@ -141,7 +141,8 @@ class OCPPlanner:
         Args:
             x: the plant's state ``(n,)`` [ft, ft, rad, rad, ft/s(, rad/s)].
             u: the control flown there: Q [rad/s] (zero-moment plant) or δe [rad] (full-state).
-            lift: the sensed lift [lbf/ft]; drag: the sensed drag [lbf/ft].
+            lift: the sensed lift [lbf/ft].
+            drag: the sensed drag [lbf/ft].
 
         Each measured factor (sensed ÷ the surrogate's value at the same state and control,
         clipped to ``closed_loop.force_estimate_bounds``) enters the estimate through the

@@ -143,19 +143,26 @@ def _compiled_terms(fast: CompiledStep | None, setup) -> dict:
             "dynamics_hess": lambda X, U, k: fast.hessians(X, U, FD_REL_STEP_JAC)}
 
 
-def _mach_and_grad(dyn: Dynamics, X):
-    """Mach number of states ``(R, n)`` and its partials w.r.t. z [1/ft] and v [s/ft] (compiled batch)."""
-    return mach_and_partials(dyn.aero.atmosphere, X[:, IZ], X[:, IV])
+def _mach_and_grad(dyn: Dynamics, X, compiled: bool = True):
+    """Mach number of states ``(R, n)`` and its partials w.r.t. z [1/ft] and v [s/ft].
+
+    ``compiled``: one compiled batch (:func:`~hvtfc.kernels.atmosphere.mach_and_partials`);
+    else the array path's freestream.
+    """
+    if compiled:
+        return mach_and_partials(dyn.aero.atmosphere, X[:, IZ], X[:, IV])
+    fs = dyn.aero.atmosphere.freestream(X[:, IZ], X[:, IV], derivatives=True)
+    return fs.mach, fs.dmach_dz, fs.dmach_dv
 
 
-def _trimmed_domain_constraint(cfg, dyn: Dynamics):
-    """α and M inside the trimmed domain: 4 rows, scaled."""
+def _trimmed_domain_constraint(cfg, dyn: Dynamics, compiled: bool = True):
+    """α and M inside the trimmed domain: 4 rows, scaled (Mach by :func:`_mach_and_grad`)."""
     a_lo, a_hi = cfg.domains.trimmed_alpha
     m_lo, m_hi = cfg.domains.mach
     n = dyn.n
 
     def c(X, j):
-        mach, _, _ = _mach_and_grad(dyn, X)
+        mach, _, _ = _mach_and_grad(dyn, X, compiled)
         a = X[:, IALPHA]
         return np.stack([(a - a_hi) / cr.SCALE_RAD, (a_lo - a) / cr.SCALE_RAD,
                          (mach - m_hi) / cr.SCALE_MACH, (m_lo - mach) / cr.SCALE_MACH], axis=1)
@@ -163,7 +170,7 @@ def _trimmed_domain_constraint(cfg, dyn: Dynamics):
     def c_jac(X, j):
         r = X.shape[0]
         out = np.zeros((r, 4, n))
-        _, dmdz, dmdv = _mach_and_grad(dyn, X)
+        _, dmdz, dmdv = _mach_and_grad(dyn, X, compiled)
         out[:, 0, IALPHA] = 1.0 / cr.SCALE_RAD
         out[:, 1, IALPHA] = -1.0 / cr.SCALE_RAD
         out[:, 2, IZ], out[:, 2, IV] = dmdz / cr.SCALE_MACH, dmdv / cr.SCALE_MACH
@@ -277,6 +284,7 @@ class _Setup:
     f_point: object = None
     fly: object = None
     sampler: Sampler | None = None
+    compiled: bool = True  # compiled batch kernels where they exist (False: the numpy reference path)
 
 
 def _ocp1(cfg, aero, setup: _Setup, zones):
@@ -319,7 +327,7 @@ def _ocp2(cfg, aero, setup: _Setup, zones):
         zones = zone_masks(cfg, X[:, IX]) if setup.fly is None else flyable_masks(cfg, setup.sampler, X, u0)
     node_zones, between = (zones, None) if setup.fly is None else zones
     zc, zc_jac = _zone_constraint(cfg, setup.dyn.n, node_zones)
-    dc, dc_jac = _trimmed_domain_constraint(cfg, setup.dyn)
+    dc, dc_jac = _trimmed_domain_constraint(cfg, setup.dyn, setup.compiled)
     pairs = [next_state_constraint(zc, f, zc_jac, f_jac), next_state_constraint(dc, f, dc_jac, f_jac)]
     zrows = cr.zone_rows(cfg)
     rows = (*zrows, *cr.TRIM_DOMAIN_ROWS)
@@ -335,7 +343,7 @@ def _ocp3(cfg, aero, setup: _Setup, zones):
     """OCP 3: T_max ≤ T_limit and the trimmed domain on the next state, control cost, Q ≡ 0 start."""
     s, f, f_jac = cfg.ocp3, setup.f, setup.f_jac
     tc, tc_jac = _temperature_constraint(cfg, setup.dyn)
-    dc, dc_jac = _trimmed_domain_constraint(cfg, setup.dyn)
+    dc, dc_jac = _trimmed_domain_constraint(cfg, setup.dyn, setup.compiled)
     g, g_jac = stack_constraints(next_state_constraint(tc, f, tc_jac, f_jac),
                                  next_state_constraint(dc, f, dc_jac, f_jac),
                                  *_at_points(tc, tc_jac, setup), *_at_points(dc, dc_jac, setup))
@@ -380,7 +388,8 @@ def build_ocp(number: int, cfg, aero, *, zones=None, hessian: str | None = None,
     if sampler is not None and sampler.size:  # the step from the stages the points use (computed once)
         f, f_jac = (lambda X, U, k: sampler.step(X, U)), (lambda X, U, k: sampler.step_jacobians(X, U))
         fast = None
-    setup = _Setup(dyn, np.linspace(0.0, s.tf, s.nodes), dt, x0, f, f_jac, _rk4_point(dyn, dt, fast), fly, sampler)
+    setup = _Setup(dyn, np.linspace(0.0, s.tf, s.nodes), dt, x0, f, f_jac, _rk4_point(dyn, dt, fast), fly, sampler,
+                   compiled)
     cost, g, g_jac, u0, zones, setup, rows = builder(cfg, aero, setup, zones)
     problem = Problem(x0=setup.x0, N=s.nodes, dynamics=setup.f, dynamics_jac=setup.f_jac, ineq=g, ineq_jac=g_jac,
                       in_domain=_in_domain(dyn), name=f"OCP {number}", dynamics_point=setup.f_point,
