@@ -31,7 +31,7 @@ The problem itself comes from a *planner* (the thesis's OCPs are one,
   its accelerometers measure), e.g. to estimate how far the truth's forces
   are from the model's.
 
-A re-plan that does not converge (after its fallback attempt) is *failed*:
+A re-plan that does not converge (after every attempt) is *failed*:
 it is counted (``Flight.replan_ok``) and the vehicle keeps flying the last
 good plan, shifted to the current node (the usual guidance practice: an
 unconverged iterate is not flown).

@@ -133,6 +133,7 @@ class OCPPlanner:
         self.elevon_plant = plant_model == "full-state" and self.number != 1
         self.full_state_plant = plant_model == "full-state" or self.number == 1
         self.force_factors = [1.0, 1.0]  # the estimated truth/model lift and drag factors [-]
+        self._cold = None  # the last problem's cold start (its controls and options)
         self._ocp0 = build_ocp(self.number, cfg, self.aero, zones=payload.zones)
 
     def observe(self, x, u: float, lift: float, drag: float) -> None:
@@ -274,7 +275,7 @@ class OCPPlanner:
         limit) for the last problem :meth:`problem` built, at ``closed_loop.replan_kkt_tol``;
         None when ``closed_loop.cold_start`` is off.
         """
-        if not self.cfg.closed_loop.cold_start or getattr(self, "_cold", None) is None:
+        if not self.cfg.closed_loop.cold_start or self._cold is None:
             return None
         return self._cold
 

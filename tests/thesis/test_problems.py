@@ -163,9 +163,13 @@ def test_ocp2_matches_independent_nlp(cfg, solutions, tfc_aero):
     np.testing.assert_allclose(sol.result.U[:, 0], res.x, atol=1e-4 * np.abs(res.x).max())
 
 
-@pytest.mark.parametrize("number, scale", [(1, 1e3), (3, 1.0)])
+@pytest.mark.parametrize("number, scale", [(1, 1e3), (3, 0.1)])
 def test_ocp_matches_slsqp_on_the_same_discrete_problem(cfg, solutions, tfc_aero, number, scale):
     """OCP 1 and 3: DPIP's optimum within 1e-4 of SLSQP's (exact sensitivities, cold start).
+
+    OCP 3's cost (0.0047) is divided by 0.1: unscaled, SLSQP reached the same point but, on some
+    machines (single-threaded BLAS), ended with "positive directional derivative" (no descent left
+    at its precision) instead of its own convergence test.
 
     Measured: OCP 1 2.2e-7, OCP 3 1.9e-5 (DPIP above: its barrier floor is kkt_tol / 10).
     SLSQP runs on the array path (``compiled=False``), DPIP on the compiled one.
