@@ -492,3 +492,23 @@ def test_compile_all_calls_every_kernel():
     times = compile_all()
     assert len(times) >= 18 and all(t >= 0.0 for t in times.values())
     assert "riccati.sweep_k" in times and "trajectory.integrate_tfc_k (zero moment)" in times
+
+
+def test_the_kernel_cache_is_dropped_when_any_kernel_source_changes(tmp_path):
+    """numba checks a cached kernel against its own file only; a changed callee elsewhere must
+    drop the whole cache, and an unchanged tree must keep it."""
+    from hvtfc.kernels._jit import clear_stale_cache
+
+    (tmp_path / "a.py").write_text("x = 1\n")
+    (tmp_path / "b.py").write_text("y = 2\n")
+    cache = tmp_path / "__pycache__"
+    cache.mkdir()
+    (cache / "a.f-1.py311.nbi").write_text("index")
+    (cache / "a.f-1.py311.1.nbc").write_text("code")
+    assert clear_stale_cache(tmp_path)  # no fingerprint yet: nothing cached can be trusted
+    assert not list(cache.glob("*.nb[ic]"))
+    (cache / "a.f-1.py311.nbi").write_text("index")  # numba writes it again
+    assert not clear_stale_cache(tmp_path) and (cache / "a.f-1.py311.nbi").exists()
+    (tmp_path / "b.py").write_text("y = 3\n")  # a callee's module changes
+    assert clear_stale_cache(tmp_path) and not (cache / "a.f-1.py311.nbi").exists()
+    assert not clear_stale_cache(tmp_path)
