@@ -184,19 +184,23 @@ class MachTFCAero(AeroModel):
                            self.t_sl, self.smooth_temperature)
 
     # -- one condition: the compiled kernels of hvtfc.kernels.tfc_aero ---------
-    def kernel_pack(self) -> tuple:
-        """The model as the compiled kernels take it (see :mod:`hvtfc.kernels.tfc_aero`), built once."""
-        pack = self.__dict__.get("_pack")
+    def _built_pack(self, key: str, columns, positions) -> np.ndarray:
+        """The pack of the three fits restricted to ``columns`` (None: all), with output ``positions``, built once."""
+        pack = self.__dict__.get(key)
         if pack is None:
             fits = (self.full_tfc, self.temperature_tfc, self.trimmed_tfc)
             strict = [int(f.outside != "extrapolate") for f in fits]
-            ints = np.array([*self._full_idx, *self._temp_idx, *self._trimmed_idx,
-                             int(self.smooth_temperature), *strict], dtype=np.int64)
-            pack = make_pack(atmosphere_params(self.atmosphere),
-                             [(f._point_axes, np.ascontiguousarray(f._xi_t, dtype=np.float64)) for f in fits],
-                             ints, self.t_sl)
-            self.__dict__["_pack"] = pack
+            parts = [(f._point_axes, np.ascontiguousarray(f._xi_t if c is None else f._xi_t[:, list(c)],
+                                                          dtype=np.float64))
+                     for f, c in zip(fits, columns, strict=True)]
+            ints = np.array([*positions, *strict], dtype=np.int64)
+            pack = self.__dict__[key] = make_pack(atmosphere_params(self.atmosphere), parts, ints, self.t_sl)
         return pack
+
+    def kernel_pack(self) -> np.ndarray:
+        """The model as the compiled kernels take it (see :mod:`hvtfc.kernels.tfc_aero`), built once."""
+        return self._built_pack("_pack", (None, None, None),
+                                (*self._full_idx, *self._temp_idx, *self._trimmed_idx, int(self.smooth_temperature)))
 
     def forces_pack(self) -> np.ndarray:
         """A :meth:`kernel_pack` for the equations of motion only, built once.
@@ -206,20 +210,10 @@ class MachTFCAero(AeroModel):
         temperature ratios), so each kernel call contracts ξ over two or three outputs instead
         of six. Its δe_trim and T_max are NOT the model's: use :meth:`kernel_pack` for those.
         """
-        pack = self.__dict__.get("_forces_pack")
-        if pack is None:
-            il, idr = self._trimmed_idx[:2]
-            fits = (self.full_tfc, self.temperature_tfc, self.trimmed_tfc)
-            strict = [int(f.outside != "extrapolate") for f in fits]
-            cols = ((0, 1, 2), (self._temp_idx[0],), (il, idr))  # full: its own order via the indices
-            xi = [np.ascontiguousarray(self.full_tfc._xi_t, dtype=np.float64),
-                  np.ascontiguousarray(self.temperature_tfc._xi_t[:, list(cols[1])], dtype=np.float64),
-                  np.ascontiguousarray(self.trimmed_tfc._xi_t[:, list(cols[2])], dtype=np.float64)]
-            ints = np.array([*self._full_idx, 0, 0, 0, 0, 1, 0, 0, 1, 0, 1, *strict], dtype=np.int64)
-            pack = make_pack(atmosphere_params(self.atmosphere),
-                             [(f._point_axes, x) for f, x in zip(fits, xi, strict=True)], ints, self.t_sl)
-            self.__dict__["_forces_pack"] = pack
-        return pack
+        # positions: the full fit's own; temperature column 0; trimmed lift 0, drag 1 (δe and the
+        # temperature ratios pointed at them); the smooth-temperature flag set (T_max from column 0)
+        return self._built_pack("_forces_pack", (None, self._temp_idx[:1], self._trimmed_idx[:2]),
+                                (*self._full_idx, 0, 0, 0, 0, 1, 0, 0, 1, 0, 1))
 
     def point_full(self, z, v, alpha, elevon):
         try:

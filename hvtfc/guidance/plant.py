@@ -150,8 +150,7 @@ class Plant:
             u: the control: pitch rate Q [rad/s] (zero-moment) or elevon δe [rad] (full-state).
         """
         z, v = s[1], s[4]
-        gam, va, gam_a, alpha_a = self._air(s)
-        cg, sg = math.cos(gam), math.sin(gam)
+        cg, sg, va, gam_a, alpha_a = self._air(s)
         vx, vz = v * cg, v * sg
         m = self.aero.vehicle.mass
         if self.model == "zero-moment":
@@ -169,13 +168,14 @@ class Plant:
             out.append(qdot)
         return out, mach, t_max
 
-    def _air(self, s) -> tuple[float, float, float, float]:
-        """(γ, air-relative speed [ft/s], its flight-path angle [rad], α [rad]) at state ``s``."""
+    def _air(self, s) -> tuple[float, float, float, float, float]:
+        """(cos γ, sin γ, air-relative speed [ft/s], its flight-path angle [rad], α [rad]) at state ``s``."""
         theta, alpha, v = s[2], s[3], s[4]
         gam = theta - alpha
-        ax, az = v * math.cos(gam), v * math.sin(gam) - self.wind_fps
+        cg, sg = math.cos(gam), math.sin(gam)
+        ax, az = v * cg, v * sg - self.wind_fps
         gam_a = math.atan2(az, ax)
-        return gam, math.hypot(ax, az), gam_a, theta - gam_a
+        return cg, sg, math.hypot(ax, az), gam_a, theta - gam_a
 
     def sensed(self, s, u: float) -> tuple[float, float]:
         """(lift, drag) [lbf/ft] the vehicle senses at state ``s``: its accelerometers' reading times the mass.
@@ -184,7 +184,7 @@ class Plant:
             s: the state ``(n,)`` [ft, ft, rad, rad, ft/s(, rad/s)].
             u: the control flown there: Q [rad/s] (zero-moment; unused) or the elevon δe [rad].
         """
-        _, va, _, alpha_a = self._air(s)
+        _, _, va, _, alpha_a = self._air(s)
         if self.model == "zero-moment":
             lift, drag, *_ = self.aero.point_trimmed(s[1], va, alpha_a)
         else:
