@@ -23,7 +23,7 @@ import numpy as np
 from hvtfc.errors import DomainError, InputError
 from hvtfc.kernels import KernelFallback
 from hvtfc.kernels._jit import njit
-from hvtfc.kernels.tfc_aero import full_jac_k, trimmed_jac_k
+from hvtfc.kernels.tfc_aero import full_jac_w, trimmed_jac_w, work
 
 # state indices (those of hvtfc.dynamics)
 _IX, _IZ, _ITHETA, _IALPHA, _IV, _IQ = range(6)
@@ -149,60 +149,53 @@ def combine_k(x, k1, k2, k3, k4, dt, out):
 
 
 @njit
-def point_mass_jacobian_k(x, lift, jl, jd, m, g, fx):
-    """The five shared rows' state partials into ``fx`` given the aero partials ``jl``, ``jd``
-    (over z, v, α, …): the arithmetic of :func:`hvtfc.dynamics.models._point_mass_jacobian`."""
+def tfc_field_w(pack, W, full_state, m, iyy, g, x, u, f, fx, fu):
+    """ẋ, ∂ẋ/∂x, ∂ẋ/∂u of eq. 2.1 (``full_state``) or 2.23 with the Mach TFC model ``pack``
+    (work area ``W`` of :func:`~hvtfc.kernels.tfc_aero.work`), into f, fx, fu.
+
+    The point-mass rows are the arithmetic of :func:`hvtfc.dynamics.models._point_mass_jacobian`.
+    Returns ok (False outside the fits or the atmosphere: the array path decides).
+    """
+    fx[:, :] = 0.0
+    fu[:, :] = 0.0
+    if full_state:
+        ok = full_jac_w(pack, W, x[_IZ], x[_IV], x[_IALPHA], u)[0]
+        q = x[_IQ]
+    else:
+        ok = trimmed_jac_w(pack, W, x[_IZ], x[_IV], x[_IALPHA])[0]
+        q = u
+    if not ok:
+        return False
+    lift, drag = W[0], W[1]  # the values, then the Jacobian rows (4 each) from W[4]
     v, gam = x[_IV], x[_ITHETA] - x[_IALPHA]
     c, s = math.cos(gam), math.sin(gam)
+    f[_IX], f[_IZ], f[_ITHETA] = v * c, v * s, q
+    f[_IALPHA] = (g * c - lift / m) / v + q
+    f[_IV] = -drag / m - g * s
     fx[_IX, _ITHETA] = -v * s
     fx[_IX, _IALPHA] = v * s
     fx[_IX, _IV] = c
     fx[_IZ, _ITHETA] = v * c
     fx[_IZ, _IALPHA] = -v * c
     fx[_IZ, _IV] = s
-    fx[_IALPHA, _IZ] = -jl[0] / (m * v)
+    fx[_IALPHA, _IZ] = -W[4] / (m * v)
     fx[_IALPHA, _ITHETA] = -g * s / v
-    fx[_IALPHA, _IALPHA] = g * s / v - jl[2] / (m * v)
-    fx[_IALPHA, _IV] = -(g * c - lift / m) / v**2 - jl[1] / (m * v)
-    fx[_IV, _IZ] = -jd[0] / m
+    fx[_IALPHA, _IALPHA] = g * s / v - W[6] / (m * v)
+    fx[_IALPHA, _IV] = -(g * c - lift / m) / v**2 - W[5] / (m * v)
+    fx[_IV, _IZ] = -W[8] / m
     fx[_IV, _ITHETA] = -g * c
-    fx[_IV, _IALPHA] = g * c - jd[2] / m
-    fx[_IV, _IV] = -jd[1] / m
-
-
-@njit
-def tfc_field_k(pack, full_state, m, iyy, g, x, u, f, fx, fu):
-    """ẋ, ∂ẋ/∂x, ∂ẋ/∂u of eq. 2.1 (``full_state``) or 2.23 with the Mach TFC model, into f, fx, fu.
-
-    Returns ok (False outside the fits or the atmosphere: the array path decides).
-    """
-    fx[:, :] = 0.0
-    fu[:, :] = 0.0
+    fx[_IV, _IALPHA] = g * c - W[10] / m
+    fx[_IV, _IV] = -W[9] / m
     if full_state:
-        ok, vals, jac, _ = full_jac_k(pack, x[_IZ], x[_IV], x[_IALPHA], u)
-        q = x[_IQ]
-    else:
-        ok, vals, jac, _ = trimmed_jac_k(pack, x[_IZ], x[_IV], x[_IALPHA])
-        q = u
-    if not ok:
-        return False
-    lift, drag = vals[0], vals[1]
-    v, gam = x[_IV], x[_ITHETA] - x[_IALPHA]
-    c, s = math.cos(gam), math.sin(gam)
-    f[_IX], f[_IZ], f[_ITHETA] = v * c, v * s, q
-    f[_IALPHA] = (g * c - lift / m) / v + q
-    f[_IV] = -drag / m - g * s
-    point_mass_jacobian_k(x, lift, jac[0], jac[1], m, g, fx)
-    if full_state:
-        f[_IQ] = vals[2] / iyy
+        f[_IQ] = W[2] / iyy
         fx[_ITHETA, _IQ] = 1.0
         fx[_IALPHA, _IQ] = 1.0
-        fx[_IQ, _IZ] = jac[2, 0] / iyy
-        fx[_IQ, _IALPHA] = jac[2, 2] / iyy
-        fx[_IQ, _IV] = jac[2, 1] / iyy
-        fu[_IALPHA, 0] = -jac[0, 3] / (m * v)
-        fu[_IV, 0] = -jac[1, 3] / m
-        fu[_IQ, 0] = jac[2, 3] / iyy
+        fx[_IQ, _IZ] = W[12] / iyy
+        fx[_IQ, _IALPHA] = W[14] / iyy
+        fx[_IQ, _IV] = W[13] / iyy
+        fu[_IALPHA, 0] = -W[7] / (m * v)
+        fu[_IV, 0] = -W[11] / m
+        fu[_IQ, 0] = W[15] / iyy
     else:
         fu[_ITHETA, 0] = 1.0
         fu[_IALPHA, 0] = 1.0
@@ -210,10 +203,9 @@ def tfc_field_k(pack, full_state, m, iyy, g, x, u, f, fx, fu):
 
 
 @njit
-def _chain(fx, fu, kx, ku, cdt):
-    """(f_x (I + c dt kx), f_x c dt ku + f_u): one stage's Jacobians from the previous stage's."""
+def _chain_into(fx, fu, kx, ku, cdt, nkx, nku):
+    """(f_x (I + c dt kx), f_x c dt ku + f_u) into ``nkx``, ``nku``: one stage's Jacobians from the previous stage's."""
     n = fx.shape[0]
-    nkx, nku = np.empty((n, n)), np.empty((n, 1))
     for i in range(n):
         for j in range(n):
             acc = fx[i, j]
@@ -224,7 +216,13 @@ def _chain(fx, fu, kx, ku, cdt):
         for p in range(n):
             acc += fx[i, p] * (cdt * ku[p, 0])
         nku[i, 0] = acc + fu[i, 0]
-    return nkx, nku
+
+
+@njit
+def rk4_work(n):
+    """Work arrays of :func:`tfc_rk4_into` for ``n`` states: allocated once per compiled loop."""
+    return (np.empty(n), np.empty((n, n)), np.empty((n, 1)), np.empty((2, n, n)), np.empty((2, n, 1)),
+            np.empty(n), np.empty(n), np.empty((n, n)), np.empty((n, 1)))
 
 
 @njit
@@ -233,22 +231,44 @@ def tfc_rk4_k(pack, full_state, m, iyy, g, x, u, dt):
     at order 1 (the stage Jacobians chained, kx_i = f_x,i (I + c dt kx_(i-1)))."""
     n = x.size
     xn, big_fx, big_fu = np.full(n, np.nan), np.zeros((n, n)), np.zeros((n, 1))
-    f, fx, fu = np.empty(n), np.empty((n, n)), np.empty((n, 1))
-    kx, ku = np.zeros((n, n)), np.zeros((n, 1))
-    xs = x.copy()
-    inc, incx, incu = np.zeros(n), np.zeros((n, n)), np.zeros((n, 1))
+    ok = tfc_rk4_into(pack, work(pack), rk4_work(n), full_state, m, iyy, g, x, u, dt, xn, big_fx, big_fu)
+    if not ok:
+        xn[:], big_fx[:, :], big_fu[:, :] = np.nan, 0.0, 0.0
+    return ok, xn, big_fx, big_fu
+
+
+@njit
+def tfc_rk4_into(pack, W, wk, full_state, m, iyy, g, x, u, dt, xn, big_fx, big_fu):
+    """:func:`tfc_rk4_k` into ``xn``, ``big_fx``, ``big_fu``; returns ok.
+
+    ``W``: :func:`~hvtfc.kernels.tfc_aero.work`; ``wk``: :func:`rk4_work`. The outputs are
+    partly written when not ok.
+    """
+    n = x.size
+    f, fx, fu, kx2, ku2, xs, inc, incx, incu = wk
+    for i in range(n):
+        xs[i] = x[i]
+        inc[i] = 0.0
+        incu[i, 0] = 0.0
+        for j in range(n):
+            incx[i, j] = 0.0
+    cur = 0
     for st in range(4):
         cdt = (0.0 if st == 0 else (1.0 if st == 3 else 0.5)) * dt
         w = 1.0 if st == 0 or st == 3 else 2.0
         if st > 0:
             for i in range(n):
                 xs[i] = x[i] + cdt * f[i]
-        if not tfc_field_k(pack, full_state, m, iyy, g, xs, u, f, fx, fu):
-            return False, xn, big_fx, big_fu
+        if not tfc_field_w(pack, W, full_state, m, iyy, g, xs, u, f, fx, fu):
+            return False
+        nxt = 1 - cur
+        kx, ku = kx2[nxt], ku2[nxt]
         if st == 0:
-            kx, ku = fx.copy(), fu.copy()
+            kx[:, :] = fx
+            ku[:, :] = fu
         else:
-            kx, ku = _chain(fx, fu, kx, ku, cdt)
+            _chain_into(fx, fu, kx2[cur], ku2[cur], cdt, kx, ku)
+        cur = nxt
         for i in range(n):  # k1 + 2 k2 + 2 k3 + k4, summed in that order
             inc[i] += f[i] if w == 1.0 else w * f[i]
             incu[i, 0] += ku[i, 0] if w == 1.0 else w * ku[i, 0]
@@ -260,8 +280,8 @@ def tfc_rk4_k(pack, full_state, m, iyy, g, x, u, dt):
         big_fu[i, 0] = sixth * incu[i, 0]
         for j in range(n):
             big_fx[i, j] = (1.0 if i == j else 0.0) + sixth * incx[i, j]
-    return True, xn, big_fx, big_fu
+    return True
 
 
-__all__ = ["combine_k", "full_state_rates", "point_mass_jacobian_k", "point_mass_rates", "rates_at", "rk4_one",
-           "tfc_field_k", "tfc_rk4_k", "zero_moment_rates"]
+__all__ = ["combine_k", "full_state_rates", "point_mass_rates", "rates_at", "rk4_one",
+           "rk4_work", "tfc_field_w", "tfc_rk4_into", "tfc_rk4_k", "zero_moment_rates"]

@@ -8,7 +8,7 @@ and its derivative evaluation needs the RK4 step and its Jacobians at every
 node of a trajectory. For the two equations of motion with the ``tfc`` aero
 model (:mod:`hvtfc.kernels.tfc_aero`) these loops run here, in compiled
 code, with the arithmetic of :func:`hvtfc.kernels.trajectory.tfc_rates_k`
-(the rates) and :func:`hvtfc.kernels.dynamics.tfc_rk4_k` (the step with its
+(the rates) and :func:`hvtfc.kernels.dynamics.tfc_rk4_into` (the step with its
 first derivatives), the same numbers as the array path
 (:func:`hvtfc.dynamics.rk4.rk4_step`) to rounding.
 
@@ -33,31 +33,34 @@ import math
 import numpy as np
 
 from hvtfc.kernels._jit import njit
-from hvtfc.kernels.dynamics import combine_k, tfc_rk4_k
-from hvtfc.kernels.trajectory import tfc_rates_k
+from hvtfc.kernels.dynamics import combine_k, rk4_work, tfc_rk4_into
+from hvtfc.kernels.tfc_aero import work
+from hvtfc.kernels.trajectory import inside_k, tfc_rates_w
 
 
 @njit
-def rk4_values_into(pack, full_state, m, iyy, g, x, u, dt, xn, k1, k2, k3, k4, xs):
+def rk4_values_into(pack, W, full_state, m, iyy, g, x, u, dt, xn, k1, k2, k3, k4, xs):
     """One RK4 step of ``dt`` from ``x`` with ``u`` held, into ``xn``; work arrays ``k1..k4``, ``xs`` ``(n,)``.
+
+    ``W``: the pack's work area (:func:`~hvtfc.kernels.tfc_aero.work`).
 
     Returns ok (False: some stage's aero is not computable, or a rate not finite).
     """
     n = x.size
     half = 0.5 * dt
-    if not tfc_rates_k(pack, full_state, m, iyy, g, x, u, k1)[0]:
+    if not tfc_rates_w(pack, W, full_state, m, iyy, g, x, u, k1)[0]:
         return False
     for i in range(n):
         xs[i] = x[i] + half * k1[i]
-    if not tfc_rates_k(pack, full_state, m, iyy, g, xs, u, k2)[0]:
+    if not tfc_rates_w(pack, W, full_state, m, iyy, g, xs, u, k2)[0]:
         return False
     for i in range(n):
         xs[i] = x[i] + half * k2[i]
-    if not tfc_rates_k(pack, full_state, m, iyy, g, xs, u, k3)[0]:
+    if not tfc_rates_w(pack, W, full_state, m, iyy, g, xs, u, k3)[0]:
         return False
     for i in range(n):
         xs[i] = x[i] + dt * k3[i]
-    if not tfc_rates_k(pack, full_state, m, iyy, g, xs, u, k4)[0]:
+    if not tfc_rates_w(pack, W, full_state, m, iyy, g, xs, u, k4)[0]:
         return False
     combine_k(x, k1, k2, k3, k4, dt, xn)
     return True
@@ -74,6 +77,7 @@ def feedback_rollout_k(pack, full_state, m, iyy, g, dt, X, U, ku, Ku, step, Xn, 
     next state is not finite, or whose step is not computable.
     """
     K, n = U.shape[0], X.shape[1]
+    W = work(pack)
     k1, k2, k3, k4, xs = np.empty(n), np.empty(n), np.empty(n), np.empty(n), np.empty(n)
     for i in range(n):
         Xn[0, i] = X[0, i]
@@ -85,7 +89,7 @@ def feedback_rollout_k(pack, full_state, m, iyy, g, dt, X, U, ku, Ku, step, Xn, 
         Un[k, 0] = un
         if not math.isfinite(un):
             return k
-        if not rk4_values_into(pack, full_state, m, iyy, g, Xn[k], un, dt, Xn[k + 1], k1, k2, k3, k4, xs):
+        if not rk4_values_into(pack, W, full_state, m, iyy, g, Xn[k], un, dt, Xn[k + 1], k1, k2, k3, k4, xs):
             return k
         for i in range(n):
             if not math.isfinite(Xn[k + 1, i]):
@@ -97,11 +101,12 @@ def feedback_rollout_k(pack, full_state, m, iyy, g, dt, X, U, ku, Ku, step, Xn, 
 def rk4_batch_k(pack, full_state, m, iyy, g, dt, X, U, Xn):
     """The RK4 step at every row of ``X`` ``(R, n)`` with ``U`` ``(R, 1)``, into ``Xn``; returns ok (all rows)."""
     R, n = X.shape
+    W = work(pack)
     k1, k2, k3, k4, xs = np.empty(n), np.empty(n), np.empty(n), np.empty(n), np.empty(n)
     for r in range(R):
         if not math.isfinite(U[r, 0]):
             return False
-        if not rk4_values_into(pack, full_state, m, iyy, g, X[r], U[r, 0], dt, Xn[r], k1, k2, k3, k4, xs):
+        if not rk4_values_into(pack, W, full_state, m, iyy, g, X[r], U[r, 0], dt, Xn[r], k1, k2, k3, k4, xs):
             return False
     return True
 
@@ -110,15 +115,13 @@ def rk4_batch_k(pack, full_state, m, iyy, g, dt, X, U, Xn):
 def rk4_jac_batch_k(pack, full_state, m, iyy, g, dt, X, U, Xn, Fx, Fu):
     """The RK4 step and its Jacobians ``Fx`` ``(R, n, n)``, ``Fu`` ``(R, n, 1)`` at every row; returns ok."""
     R = X.shape[0]
+    W = work(pack)
+    wk = rk4_work(X.shape[1])
     for r in range(R):
         if not math.isfinite(U[r, 0]):
             return False
-        ok, xn, fx, fu = tfc_rk4_k(pack, full_state, m, iyy, g, X[r], U[r, 0], dt)
-        if not ok:
+        if not tfc_rk4_into(pack, W, wk, full_state, m, iyy, g, X[r], U[r, 0], dt, Xn[r], Fx[r], Fu[r]):
             return False
-        Xn[r] = xn
-        Fx[r] = fx
-        Fu[r] = fu
     return True
 
 
@@ -133,9 +136,13 @@ def rk4_hess_fd_batch_k(pack, full_state, m, iyy, g, dt, X, U, rel, H):
     Returns ok (every perturbed Jacobian computable).
     """
     R, n = X.shape
+    W = work(pack)
+    wk = rk4_work(n)
     nz = n + 1
     D = np.empty((n, nz, nz))
     z = np.empty(nz)
+    xp, xm, xn = np.empty(n), np.empty(n), np.empty(n)
+    fxp, fup, fxm, fum = np.empty((n, n)), np.empty((n, 1)), np.empty((n, n)), np.empty((n, 1))
     for r in range(R):
         for j in range(nz):
             z[j] = X[r, j] if j < n else U[r, 0]
@@ -143,15 +150,14 @@ def rk4_hess_fd_batch_k(pack, full_state, m, iyy, g, dt, X, U, rel, H):
             h = rel * max(1.0, abs(z[j]))
             zp = z[j] + h
             zm = z[j] - h
-            xp, xm = X[r].copy(), X[r].copy()
+            xp[:], xm[:] = X[r], X[r]
             up, um = U[r, 0], U[r, 0]
             if j < n:
                 xp[j], xm[j] = zp, zm
             else:
                 up, um = zp, zm
-            okp, _, fxp, fup = tfc_rk4_k(pack, full_state, m, iyy, g, xp, up, dt)
-            okm, _, fxm, fum = tfc_rk4_k(pack, full_state, m, iyy, g, xm, um, dt)
-            if not (okp and okm):
+            if not (tfc_rk4_into(pack, W, wk, full_state, m, iyy, g, xp, up, dt, xn, fxp, fup)
+                    and tfc_rk4_into(pack, W, wk, full_state, m, iyy, g, xm, um, dt, xn, fxm, fum)):
                 return False
             den = 2.0 * h
             for i in range(n):
@@ -165,4 +171,17 @@ def rk4_hess_fd_batch_k(pack, full_state, m, iyy, g, dt, X, U, rel, H):
     return True
 
 
-__all__ = ["feedback_rollout_k", "rk4_batch_k", "rk4_hess_fd_batch_k", "rk4_jac_batch_k", "rk4_values_into"]
+@njit
+def inside_limits_k(lim, atm, full_state, X, U):
+    """Whether every node of ``X`` ``(K + 1, n)`` is inside the limits ``lim``, node ``r`` with control
+    ``U[min(r, K − 1), 0]`` (the last state with the last control): :func:`~hvtfc.kernels.trajectory.inside_k`
+    at each node (``lim`` of :func:`~hvtfc.kernels.trajectory.limits_array`, ``atm`` of
+    :func:`~hvtfc.kernels.atmosphere.atmosphere_params`)."""
+    K = U.shape[0]
+    for r in range(X.shape[0]):
+        if not inside_k(lim, atm, X[r], U[min(r, K - 1), 0], full_state):
+            return False
+    return True
+
+
+__all__ = ["feedback_rollout_k", "inside_limits_k", "rk4_batch_k", "rk4_hess_fd_batch_k", "rk4_jac_batch_k", "rk4_values_into"]

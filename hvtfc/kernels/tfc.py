@@ -12,6 +12,8 @@ asked for), so value + gradient costs two passes over ξ, not d + 1.
 Inputs: ``axes`` of :func:`point_axes` (a ``(d, 5)`` float array: lower end,
 2/width, lowest and highest accepted value, N), ``xi_t`` the ``(∏N,
 n_outputs)`` matrix of ξ (first input slowest), the point as a float array.
+The compiled loops call :func:`fit_eval`, the same arithmetic on a fit and
+a work area given as offsets into flat arrays (no views, no allocation).
 """
 
 from __future__ import annotations
@@ -40,20 +42,27 @@ def point_axes(domains: np.ndarray, basis, slack: float) -> np.ndarray:
 
 
 @njit
-def legendre_one(z, n, order, out):
-    """Fill ``out[m, k]`` = d^m P_k/dz^m at one z for k < n, m ≤ order (the array path's recurrences)."""
-    out[0, 0] = 1.0
+def legendre_flat(z, n, order, out, base, stride):
+    """``out[base + m·stride + k]`` = d^m P_k/dz^m at one z for k < n, m ≤ order (the array path's recurrences)."""
+    out[base] = 1.0
     for m in range(1, order + 1):
-        out[m, 0] = 0.0
+        out[base + m * stride] = 0.0
     if n == 1:
         return
-    out[0, 1] = z
+    out[base + 1] = z
     for m in range(1, order + 1):
-        out[m, 1] = 1.0 if m == 1 else 0.0
+        out[base + m * stride + 1] = 1.0 if m == 1 else 0.0
     for k in range(1, n - 1):
-        out[0, k + 1] = (z * out[0, k]) * ((2 * k + 1) / (k + 1)) - out[0, k - 1] * (k / (k + 1))
+        out[base + k + 1] = (z * out[base + k]) * ((2 * k + 1) / (k + 1)) - out[base + k - 1] * (k / (k + 1))
         for m in range(1, order + 1):
-            out[m, k + 1] = out[m - 1, k] * (2 * k + 1) + out[m, k - 1]
+            at = base + m * stride
+            out[at + k + 1] = out[at - stride + k] * (2 * k + 1) + out[at + k - 1]
+
+
+@njit
+def legendre_one(z, n, order, out):
+    """Fill ``out[m, k]`` = d^m P_k/dz^m at one z for k < n, m ≤ order (``out`` C-contiguous)."""
+    legendre_flat(z, n, order, out.reshape(-1), 0, out.shape[1])
 
 
 @njit
@@ -104,70 +113,104 @@ def values_k(axes, xi_t, x, strict):
     return True, acc
 
 
-@njit
-def workspace(axes, n_out, order):
-    """(work ``(2, K·S)``, ids ``(2, 2, K)``, rows ``(d, 3, N_max)``) for :func:`derivatives_into`.
+# -- the flat form: a fit and its work area as offsets into float arrays ---------------------------
 
-    K multi-indices of order ≤ ``order``, S = the largest partial tensor
-    (∏ N over the inputs after the first, times the outputs).
+
+def fit_work_size(basis, n_out: int) -> int:
+    """Floats of :func:`fit_eval`'s work area for a fit of per-input basis sizes ``basis`` and ``n_out`` outputs.
+
+    Args:
+        basis: N per input ``(d,)``.
+        n_out: the number of outputs.
     """
-    d = axes.shape[0]
-    kmax = 1 + (d if order >= 1 else 0) + (d * (d + 1) // 2 if order >= 2 else 0)
-    size, nmax = n_out, 1
+    basis = [int(b) for b in basis]
+    d, nmax = len(basis), max(basis)
+    kmax = 1 + d + d * (d + 1) // 2
+    s = n_out * int(np.prod(basis[1:], dtype=np.int64))
+    return d + n_out * (1 + d + d * d) + 3 * d * nmax + 4 * kmax + 2 * kmax * s
+
+
+@njit
+def _ids_get(W, o_ids, kmax, c, a, k):
+    return int(W[o_ids + (2 * c + a) * kmax + k])
+
+
+@njit
+def _ids_set(W, o_ids, kmax, c, k, a, b):
+    W[o_ids + 2 * c * kmax + k] = a
+    W[o_ids + (2 * c + 1) * kmax + k] = b
+
+
+@njit
+def fit_eval(AX, o_ax, XI, o_xi, d, n_out, strict, order, W, w0):
+    """One fit at one point, to ``order`` (0, 1 or 2), all in flat float arrays; returns ok.
+
+    The fit: its :func:`point_axes` rows at ``AX[o_ax:]`` (``(d, 5)``, row-major) and its ξ
+    matrix at ``XI[o_xi:]`` (``(∏N, n_out)``, first input slowest). The work area at
+    ``W[w0:]`` (:func:`fit_work_size` floats) holds, in order: the point x ``(d,)`` (written
+    by the caller, in the inputs' units), the values ``(n_out,)``, the gradient
+    ``(n_out, d)`` and the Hessian ``(n_out, d, d)`` (per input unit; filled up to
+    ``order``), then the Legendre rows, the multi-index bookkeeping and two partial-tensor
+    buffers. Not ok: a value outside its accepted interval (``strict``) or not finite; the
+    outputs are then left as they were.
+
+    Legendre values and derivatives of each input by the array path's recurrences, then ξ
+    contracted one axis at a time, first input first; after axis j there is one partial
+    tensor per multi-index of derivative orders over axes 0..j (total order ≤ ``order``),
+    so value + gradient costs two passes over ξ. Only the arrays cross calls, as offsets:
+    a call passing views costs more than a small fit's arithmetic.
+    """
+    nmax, size = 1, n_out
     for j in range(d):
-        nmax = max(nmax, int(axes[j, 4]))
+        nj = int(AX[o_ax + 5 * j + 4])
+        nmax = max(nmax, nj)
         if j > 0:
-            size *= int(axes[j, 4])
-    return np.zeros((2, kmax * size)), np.full((2, 2, kmax), -1), np.zeros((d, 3, nmax))
-
-
-@njit
-def derivatives_into(axes, xi_t, x, strict, order, work, ids, rows, val, grad, hess):
-    """:func:`derivatives_k` into given arrays (no allocation: the trajectory loops' form).
-
-    ``work``, ``ids``, ``rows`` from :func:`workspace` (for at least this
-    ``order``); ``val`` ``(n_out,)``, ``grad`` ``(n_out, d)``, ``hess``
-    ``(n_out, d, d)`` are filled up to ``order``. Returns ok.
-    """
-    d, n_out = axes.shape[0], xi_t.shape[1]
-    if not _inputs_ok(axes, x, strict):
-        return False
+            size *= nj
+    kmax = 1 + d + d * (d + 1) // 2
+    o_val = w0 + d
+    o_grad = o_val + n_out
+    o_hess = o_grad + n_out * d
+    o_rows = o_hess + n_out * d * d
+    o_ids = o_rows + 3 * d * nmax
+    o_work = o_ids + 4 * kmax
+    ks = kmax * size
     for j in range(d):
-        legendre_one((x[j] - axes[j, 0]) * axes[j, 1] - 1.0, int(axes[j, 4]), order, rows[j])
-    src = xi_t.reshape(-1)
-    n0 = int(axes[0, 4])
-    size = src.size // n0
-    # index loops, not slices: a view per block costs more than the block's arithmetic
+        v, a = W[w0 + j], o_ax + 5 * j
+        if not (AX[a + 2] <= v <= AX[a + 3]) and (strict or not math.isfinite(v)):
+            return False
+    for j in range(d):
+        a = o_ax + 5 * j
+        legendre_flat((W[w0 + j] - AX[a]) * AX[a + 1] - 1.0, int(AX[a + 4]), order, W, o_rows + 3 * j * nmax, nmax)
+    n0 = int(AX[o_ax + 4])
     for t in range((order + 1) * size):
-        work[0, t] = 0.0
+        W[o_work + t] = 0.0
     for i in range(n0):  # the first input: one pass over ξ for all orders
-        base = i * size
+        base = o_xi + i * size
         for o in range(order + 1):
-            w, off = rows[0, o, i], o * size
+            w, off = W[o_rows + o * nmax + i], o_work + o * size
             for s in range(size):
-                work[0, off + s] += w * src[base + s]
-    # one partial tensor per multi-index; ids[., 0/1, k] are its derivative axes (a ≤ b, -1: none)
-    for o in range(order + 1):
-        ids[0, 0, o] = -1 if o == 0 else 0
-        ids[0, 1, o] = 0 if o == 2 else -1
+                W[off + s] += w * XI[base + s]
+    for o in range(order + 1):  # ids (a, b): the derivative axes of each partial tensor (a ≤ b, -1: none)
+        _ids_set(W, o_ids, kmax, 0, o, -1 if o == 0 else 0, 0 if o == 2 else -1)
     k_now, cur = order + 1, 0
     for j in range(1, d):
-        n = int(axes[j, 4])
+        n = int(AX[o_ax + 5 * j + 4])
         size //= n
         nxt = 1 - cur
+        src, dst = o_work + cur * ks, o_work + nxt * ks
         k_new = 0
         for k in range(k_now):
-            a0, b0 = ids[cur, 0, k], ids[cur, 1, k]
+            a0, b0 = _ids_get(W, o_ids, kmax, cur, 0, k), _ids_get(W, o_ids, kmax, cur, 1, k)
             used = (a0 >= 0) + (b0 >= 0)
-            off_in = k * size * n
+            off_in = src + k * size * n
             for o in range(order - used + 1):
-                off = k_new * size
+                off = dst + k_new * size
                 for s in range(size):
-                    work[nxt, off + s] = 0.0
+                    W[off + s] = 0.0
                 for i in range(n):
-                    w, base = rows[j, o, i], off_in + i * size
+                    w, base = W[o_rows + (3 * j + o) * nmax + i], off_in + i * size
                     for s in range(size):
-                        work[nxt, off + s] += w * work[cur, base + s]
+                        W[off + s] += w * W[base + s]
                 a, b = a0, b0
                 if o >= 1:
                     if a < 0:
@@ -176,22 +219,22 @@ def derivatives_into(axes, xi_t, x, strict, order, work, ids, rows, val, grad, h
                         b = j
                 if o == 2:
                     b = j
-                ids[nxt, 0, k_new], ids[nxt, 1, k_new] = a, b
+                _ids_set(W, o_ids, kmax, nxt, k_new, a, b)
                 k_new += 1
         k_now, cur = k_new, nxt
-    res = work[cur]
+    res = o_work + cur * ks
     for k in range(k_now):
-        a, b = ids[cur, 0, k], ids[cur, 1, k]
+        a, b = _ids_get(W, o_ids, kmax, cur, 0, k), _ids_get(W, o_ids, kmax, cur, 1, k)
         for o in range(n_out):
-            r = res[k * n_out + o]
+            r = W[res + k * n_out + o]
             if a < 0:
-                val[o] = r
+                W[o_val + o] = r
             elif b < 0:
-                grad[o, a] = r * axes[a, 1]
+                W[o_grad + o * d + a] = r * AX[o_ax + 5 * a + 1]
             else:
-                h = r * (axes[a, 1] * axes[b, 1])
-                hess[o, a, b] = h
-                hess[o, b, a] = h
+                h = r * (AX[o_ax + 5 * a + 1] * AX[o_ax + 5 * b + 1])
+                W[o_hess + (o * d + a) * d + b] = h
+                W[o_hess + (o * d + b) * d + a] = h
     return True
 
 
@@ -204,19 +247,31 @@ def derivatives_k(axes, xi_t, x, strict, order):
     a wrong number of inputs, outside (``strict``) or not finite.
     """
     d, n_out = axes.shape[0], xi_t.shape[1]
-    val, grad, hess = np.zeros(n_out), np.zeros((n_out, d)), np.zeros((n_out, d, d))
-    work, ids, rows = workspace(axes, n_out, order)
-    ok = derivatives_into(axes, xi_t, x, strict, order, work, ids, rows, val, grad, hess)
-    if not ok:
-        val[:] = np.nan
+    val, grad, hess = np.full(n_out, np.nan), np.zeros((n_out, d)), np.zeros((n_out, d, d))
+    if x.shape[0] != d:
+        return False, val, grad, hess
+    nmax, size = 1, n_out
+    for j in range(d):
+        nmax = max(nmax, int(axes[j, 4]))
+        if j > 0:
+            size *= int(axes[j, 4])
+    kmax = 1 + d + d * (d + 1) // 2
+    W = np.zeros(d + n_out * (1 + d + d * d) + 3 * d * nmax + 4 * kmax + 2 * kmax * size)
+    W[:d] = x
+    ok = fit_eval(np.ascontiguousarray(axes).reshape(-1), 0, np.ascontiguousarray(xi_t).reshape(-1), 0,
+                  d, n_out, strict, order, W, 0)
+    if ok:
+        val[:] = W[d:d + n_out]
+        grad[:, :] = W[d + n_out:d + n_out * (1 + d)].reshape(n_out, d)
+        hess[:, :, :] = W[d + n_out * (1 + d):d + n_out * (1 + d + d * d)].reshape(n_out, d, d)
     return ok, val, grad, hess
 
 
-_PACK_HEADER = 12
+_PACK_HEADER = 7
 
 
 def point_pack(axes: np.ndarray, xi_t: np.ndarray, strict: bool, order: int = 1) -> np.ndarray:
-    """One flat float array for :func:`point_into_k`: the fit, its workspace, the input and the outputs.
+    """One flat float array for :func:`point_into_k`: the fit, the input, the outputs and the work area.
 
     Args:
         axes: :func:`point_axes` ``(d, 5)``.
@@ -224,21 +279,20 @@ def point_pack(axes: np.ndarray, xi_t: np.ndarray, strict: bool, order: int = 1)
         strict: fail outside the accepted intervals instead of extrapolating.
         order: 0, 1 (also the gradient) or 2 (also the Hessian).
 
-    Layout: a header (d, n_outputs, order, strict, then the offsets of axes, ξ, work, rows, x,
-    values, gradient, Hessian), then those blocks. :func:`pack_views` gives the input and output
+    Layout: a header (d, n_outputs, order, strict, then the offsets of axes, ξ and the work
+    area of :func:`fit_eval`), then those blocks. :func:`pack_views` gives the input and output
     blocks as arrays; one array crosses from Python into compiled code far faster than eleven.
     """
     axes = np.ascontiguousarray(axes, dtype=np.float64)
     xi_t = np.ascontiguousarray(xi_t, dtype=np.float64)
     d, n_out = axes.shape[0], xi_t.shape[1]
-    work, _, rows = workspace(axes, n_out, order)
-    sizes = (axes.size, xi_t.size, work.size, rows.size, d, n_out, n_out * d, n_out * d * d)
-    offsets = _PACK_HEADER + np.concatenate([[0], np.cumsum(sizes)[:-1]])
-    pack = np.zeros(_PACK_HEADER + sum(sizes))
-    pack[:4] = d, n_out, order, float(bool(strict))
-    pack[4:_PACK_HEADER] = offsets
-    pack[int(offsets[0]):int(offsets[0]) + axes.size] = axes.reshape(-1)
-    pack[int(offsets[1]):int(offsets[1]) + xi_t.size] = xi_t.reshape(-1)
+    o_ax = _PACK_HEADER
+    o_xi = o_ax + axes.size
+    w0 = o_xi + xi_t.size
+    pack = np.zeros(w0 + fit_work_size(axes[:, 4], n_out))
+    pack[:_PACK_HEADER] = d, n_out, order, float(bool(strict)), o_ax, o_xi, w0
+    pack[o_ax:o_xi] = axes.reshape(-1)
+    pack[o_xi:w0] = xi_t.reshape(-1)
     return pack
 
 
@@ -249,11 +303,12 @@ def pack_views(pack: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np
         pack: :func:`point_pack`'s array. Write the point into ``x`` (the inputs' units), call
             :func:`point_into_k`, read the outputs (output units, per input unit).
     """
-    d, n_out = int(pack[0]), int(pack[1])
-    at = [int(o) for o in pack[4:_PACK_HEADER]]
-    return (pack[at[4]:at[4] + d], pack[at[5]:at[5] + n_out],
-            pack[at[6]:at[6] + n_out * d].reshape(n_out, d),
-            pack[at[7]:at[7] + n_out * d * d].reshape(n_out, d, d))
+    d, n_out, w0 = int(pack[0]), int(pack[1]), int(pack[6])
+    o_val = w0 + d
+    o_grad = o_val + n_out
+    o_hess = o_grad + n_out * d
+    return (pack[w0:o_val], pack[o_val:o_grad], pack[o_grad:o_hess].reshape(n_out, d),
+            pack[o_hess:o_hess + n_out * d * d].reshape(n_out, d, d))
 
 
 @njit
@@ -261,25 +316,14 @@ def point_into_k(pack):
     """The fit of a :func:`point_pack` at the point in its ``x`` block; outputs into its blocks.
 
     Returns ok (False: outside (strict) or not finite; the values are then NaN). The whole
-    call takes one array, allocates only a few indices, and returns one bool: the form for
-    calling one point at a time from Python.
+    call takes one array, allocates nothing and returns one bool: the form for calling one
+    point at a time from Python.
     """
-    d, n_out, order, strict = int(pack[0]), int(pack[1]), int(pack[2]), pack[3] != 0.0
-    o_ax, o_xi, o_work, o_rows, o_x, o_val, o_grad, o_hess = (
-        int(pack[4]), int(pack[5]), int(pack[6]), int(pack[7]), int(pack[8]), int(pack[9]),
-        int(pack[10]), int(pack[11]))
-    axes = pack[o_ax:o_xi].reshape(d, 5)
-    xi_t = pack[o_xi:o_work].reshape((o_work - o_xi) // n_out, n_out)
-    work = pack[o_work:o_rows].reshape(2, (o_rows - o_work) // 2)
-    rows = pack[o_rows:o_x].reshape(d, 3, (o_x - o_rows) // (3 * d))
-    kmax = 1 + (d if order >= 1 else 0) + (d * (d + 1) // 2 if order >= 2 else 0)
-    ids = np.full((2, 2, kmax), -1)
-    val = pack[o_val:o_grad]
-    grad = pack[o_grad:o_hess].reshape(n_out, d)
-    hess = pack[o_hess:o_hess + n_out * d * d].reshape(n_out, d, d)
-    ok = derivatives_into(axes, xi_t, pack[o_x:o_val], strict, order, work, ids, rows, val, grad, hess)
+    d, n_out, w0 = int(pack[0]), int(pack[1]), int(pack[6])
+    ok = fit_eval(pack, int(pack[4]), pack, int(pack[5]), d, n_out, pack[3] != 0.0, int(pack[2]), pack, w0)
     if not ok:
-        val[:] = np.nan
+        for o in range(n_out):
+            pack[w0 + d + o] = np.nan
     return ok
 
 
@@ -326,5 +370,5 @@ def derivatives_one(axes, xi_t: np.ndarray, values, strict: bool, order: int = 1
     return val, grad, hess
 
 
-__all__ = ["derivatives_into", "derivatives_k", "derivatives_one", "legendre_one", "pack_views", "point_axes",
-           "point_into_k", "point_pack", "values_k", "values_one", "workspace"]
+__all__ = ["derivatives_k", "derivatives_one", "fit_eval", "fit_work_size", "legendre_flat", "legendre_one",
+           "pack_views", "point_axes", "point_into_k", "point_pack", "values_k", "values_one"]

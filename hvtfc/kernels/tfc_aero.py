@@ -9,17 +9,20 @@ M(z, v).
 
 The model enters as a *pack*, one flat float array built by :func:`make_pack`
 (one array crosses from Python to compiled code far faster than a tuple of
-them) and read back by :func:`unpack` as views::
-
-    (atm, axes_full, xi_full, axes_temp, xi_temp, axes_trimmed, xi_trimmed, ints, floats)
-
-``atm`` of :func:`~hvtfc.kernels.atmosphere.atmosphere_params`; ``ints`` =
-(lift, drag, moment positions in the full fit, upper, lower, smooth
-positions in the temperature fit, lift, drag, δe_trim, upper, lower, smooth
-positions in the trimmed fit, smooth-temperature flag, strict flags of the
-three fits), stored as floats; ``floats`` = (T_SL,). Every kernel returns
-``ok`` first: False where the point is outside the atmosphere or a strict
-fit's domain, or not finite (the model's array path then decides).
+them): 16 ints (lift, drag, moment positions in the full fit, upper, lower,
+smooth positions in the temperature fit, lift, drag, δe_trim, upper, lower,
+smooth positions in the trimmed fit, smooth-temperature flag, strict flags
+of the three fits, stored as floats), T_SL, the atmosphere of
+:func:`~hvtfc.kernels.atmosphere.atmosphere_params`, then the three fits
+as offsets and data. The kernels read it by offset and compute in a work
+area of :func:`work`, never through views or small arrays: in compiled
+code, passing a dozen arrays from call to call costs more than a trimmed
+evaluation's arithmetic. Each kernel has two forms: ``*_k(pack, ...)``, the
+entry from Python (it allocates its work area), and ``*_w(pack, W, ...)``,
+what compiled loops call with one work area for all their points. Every
+kernel returns ``ok`` first: False where the point is outside the
+atmosphere or a strict fit's domain, or not finite (the model's array path
+then decides).
 """
 
 from __future__ import annotations
@@ -30,146 +33,222 @@ import numpy as np
 
 from hvtfc.kernels._jit import njit
 from hvtfc.kernels.atmosphere import freestream_derivs_k, freestream_k
-from hvtfc.kernels.tfc import derivatives_k, values_k
+from hvtfc.kernels.tfc import fit_eval, fit_work_size
 
 _NAN = math.nan
 _N_INTS = 16
 
 
+_HEADER = _N_INTS + 1 + 6 + 1 + 3 * 5  # ints, T_SL, atmosphere, work size, per fit (d, n_out, axes, ξ, work)
+_OUT = 20  # the work area's first floats: values (4,) and Jacobian (4, 4) of the *_w kernels
+
+
 def make_pack(atm_params, fits, ints, t_sl: float) -> np.ndarray:
-    """The flat pack of :func:`unpack` from the atmosphere, three (axes, ξ matrix) pairs, 16 ints, T_SL.
+    """The flat pack of the model: the atmosphere, three (axes, ξ matrix) fits, 16 ints, T_SL.
 
     Args:
         atm_params: :func:`~hvtfc.kernels.atmosphere.atmosphere_params` ``(6,)``.
         fits: the full, temperature and trimmed fits, each ``(axes (d, 5), ξ (∏N, n_outputs))``.
         ints: the 16 positions and flags of the module docstring ``(16,)``.
         t_sl: the sea-level temperature T_SL [R].
+
+    Layout: the ints, T_SL, the atmosphere, the size of the work area (:func:`work`), then
+    per fit (d, n_outputs, offset of its axes, offset of its ξ, offset of its area in the
+    work array), then the fits' axes and ξ.
     """
-    parts = [np.asarray(ints, dtype=np.float64).reshape(_N_INTS), [float(t_sl)],
-             np.asarray(atm_params, dtype=np.float64)]
+    head = [*np.asarray(ints, dtype=np.float64).reshape(_N_INTS), float(t_sl),
+            *np.asarray(atm_params, dtype=np.float64), 0.0]
+    body, at, w_at, descr = [], _HEADER, _OUT, []
     for axes, xi_t in fits:
-        parts += [[axes.shape[0], xi_t.shape[1], xi_t.shape[0]], axes.reshape(-1), xi_t.reshape(-1)]
-    return np.ascontiguousarray(np.concatenate([np.asarray(p, dtype=np.float64) for p in parts]))
+        axes = np.asarray(axes, dtype=np.float64)
+        xi_t = np.asarray(xi_t, dtype=np.float64)
+        descr += [axes.shape[0], xi_t.shape[1], at, at + axes.size, w_at]
+        body += [axes.reshape(-1), xi_t.reshape(-1)]
+        at += axes.size + xi_t.size
+        w_at += fit_work_size(axes[:, 4], xi_t.shape[1])
+    head[-1] = float(w_at)
+    return np.ascontiguousarray(np.concatenate([np.array(head + descr, dtype=np.float64), *body]))
 
 
 @njit
-def _fit(pack, at):
-    d, n_out, rows = int(pack[at]), int(pack[at + 1]), int(pack[at + 2])
-    at += 3
-    axes = pack[at:at + 5 * d].reshape(d, 5)
-    at += 5 * d
-    xi = pack[at:at + rows * n_out].reshape(rows, n_out)
-    return axes, xi, at + rows * n_out
+def atmosphere_of(pack):
+    """The pack's atmosphere (:func:`~hvtfc.kernels.atmosphere.atmosphere_params`), a view."""
+    return pack[_N_INTS + 1:_N_INTS + 7]
 
 
 @njit
-def unpack(pack):
-    """(atm, axes_full, xi_full, axes_temp, xi_temp, axes_trimmed, xi_trimmed, ints, floats) as views."""
-    ints, fl, atm = pack[:_N_INTS], pack[_N_INTS:_N_INTS + 1], pack[_N_INTS + 1:_N_INTS + 7]
-    ax_f, xi_f, at = _fit(pack, _N_INTS + 7)
-    ax_t, xi_t, at = _fit(pack, at)
-    ax_r, xi_r, at = _fit(pack, at)
-    return atm, ax_f, xi_f, ax_t, xi_t, ax_r, xi_r, ints, fl
+def work(pack):
+    """A work area for the ``*_w`` kernels of ``pack``: allocate once per compiled loop, reuse per point."""
+    return np.zeros(int(pack[_N_INTS + 7]))
 
 
 @njit
-def _t_ratio(vals, ints, at, smooth):
-    iu, il, ism = int(ints[at]), int(ints[at + 1]), int(ints[at + 2])
+def _fit(pack, W, f, order):
+    """Fit ``f`` (0 full, 1 temperature, 2 trimmed) at the point in its work area; returns (ok, values offset)."""
+    at = _N_INTS + 8 + 5 * f
+    d, n_out, w0 = int(pack[at]), int(pack[at + 1]), int(pack[at + 4])
+    ok = fit_eval(pack, int(pack[at + 2]), pack, int(pack[at + 3]), d, n_out, pack[13 + f] != 0.0, order, W, w0)
+    return ok, w0 + d, d
+
+
+@njit
+def _x_at(pack, f):
+    """Offset of fit ``f``'s input point in the work area."""
+    return int(pack[_N_INTS + 8 + 5 * f + 4])
+
+
+@njit
+def _t_ratio(W, o_val, ints_at, pack, smooth):
+    iu, il, ism = int(pack[ints_at]), int(pack[ints_at + 1]), int(pack[ints_at + 2])
     if smooth:
-        return vals[ism], ism
-    return (vals[iu], iu) if vals[iu] >= vals[il] else (vals[il], il)
+        return W[o_val + ism], ism
+    return (W[o_val + iu], iu) if W[o_val + iu] >= W[o_val + il] else (W[o_val + il], il)
 
 
 @njit
 def point_full_k(pack, z, v, alpha, elevon):
-    """(ok, lift, drag [lbf/ft], moment [ft·lbf/ft], T_max [R], Mach) of the full-state fits."""
-    atm, ax_f, xi_f, ax_t, xi_t, _, _, ints, fl = unpack(pack)
+    """:func:`point_full_w` with a fresh work area (the entry from Python: one array crosses)."""
+    return point_full_w(pack, work(pack), z, v, alpha, elevon)
+
+
+@njit
+def point_full_w(pack, W, z, v, alpha, elevon):
+    """(ok, lift, drag [lbf/ft], moment [ft·lbf/ft], T_max [R], Mach) of the full-state fits (``W``: :func:`work`)."""
+    atm = atmosphere_of(pack)
     ok, delta, phi, _, mach = freestream_k(atm, z, v)
     if not ok:
         return False, _NAN, _NAN, _NAN, _NAN, _NAN
-    ok, f = values_k(ax_f, xi_f, np.array([mach, alpha, elevon]), ints[13] != 0)
+    xf, xt = _x_at(pack, 0), _x_at(pack, 1)
+    W[xf], W[xf + 1], W[xf + 2] = mach, alpha, elevon
+    ok, of, _ = _fit(pack, W, 0, 0)
     if not ok:
         return False, _NAN, _NAN, _NAN, _NAN, _NAN
-    ok, t = values_k(ax_t, xi_t, np.array([mach, alpha]), ints[14] != 0)
+    W[xt], W[xt + 1] = mach, alpha
+    ok, ot, _ = _fit(pack, W, 1, 0)
     if not ok:
         return False, _NAN, _NAN, _NAN, _NAN, _NAN
-    tr, _ = _t_ratio(t, ints, 3, ints[12] != 0)
-    return (True, delta * f[int(ints[0])], delta * f[int(ints[1])], delta * f[int(ints[2])],
-            phi * fl[0] * tr, mach)
+    tr, _ = _t_ratio(W, ot, 3, pack, pack[12] != 0.0)
+    return (True, delta * W[of + int(pack[0])], delta * W[of + int(pack[1])], delta * W[of + int(pack[2])],
+            phi * pack[_N_INTS] * tr, mach)
 
 
 @njit
 def point_trimmed_k(pack, z, v, alpha):
-    """(ok, lift, drag [lbf/ft], δe_trim [rad], T_max [R], Mach) of the trimmed fit."""
-    atm, _, _, _, _, ax_r, xi_r, ints, fl = unpack(pack)
+    """:func:`point_trimmed_w` with a fresh work area (the entry from Python: one array crosses)."""
+    return point_trimmed_w(pack, work(pack), z, v, alpha)
+
+
+@njit
+def point_trimmed_w(pack, W, z, v, alpha):
+    """(ok, lift, drag [lbf/ft], δe_trim [rad], T_max [R], Mach) of the trimmed fit (``W``: :func:`work`)."""
+    atm = atmosphere_of(pack)
     ok, delta, phi, _, mach = freestream_k(atm, z, v)
     if not ok:
         return False, _NAN, _NAN, _NAN, _NAN, _NAN
-    ok, r = values_k(ax_r, xi_r, np.array([mach, alpha]), ints[15] != 0)
+    xr = _x_at(pack, 2)
+    W[xr], W[xr + 1] = mach, alpha
+    ok, o, _ = _fit(pack, W, 2, 0)
     if not ok:
         return False, _NAN, _NAN, _NAN, _NAN, _NAN
-    tr, _ = _t_ratio(r, ints, 9, ints[12] != 0)
-    return (True, delta * r[int(ints[6])], delta * r[int(ints[7])], r[int(ints[8])],
-            phi * fl[0] * tr, mach)
+    tr, _ = _t_ratio(W, o, 9, pack, pack[12] != 0.0)
+    return (True, delta * W[o + int(pack[6])], delta * W[o + int(pack[7])], W[o + int(pack[8])],
+            phi * pack[_N_INTS] * tr, mach)
+
+
+@njit
+def _failed(W, mach):
+    for i in range(_OUT):
+        W[i] = np.nan if i < 4 else 0.0
+    return False, mach
 
 
 @njit
 def full_jac_k(pack, z, v, alpha, elevon):
-    """(ok, values (lift, drag, moment, T_max), jac ``(4, 4)`` over (z, v, α, δe), Mach)."""
-    atm, ax_f, xi_f, ax_t, xi_t, _, _, ints, fl = unpack(pack)
-    vals, jac = np.full(4, np.nan), np.zeros((4, 4))
+    """(ok, values (lift, drag, moment, T_max), jac ``(4, 4)`` over (z, v, α, δe), Mach) of :func:`full_jac_w`."""
+    W = work(pack)
+    ok, mach = full_jac_w(pack, W, z, v, alpha, elevon)
+    return ok, W[:4].copy(), W[4:_OUT].copy().reshape(4, 4), mach
+
+
+@njit
+def full_jac_w(pack, W, z, v, alpha, elevon):
+    """(ok, Mach); the values (lift, drag, moment, T_max) into ``W[0:4]`` and their Jacobian over
+    (z, v, α, δe) into ``W[4:20]`` (row-major ``(4, 4)``); NaN and zeros when not ok."""
+    atm = atmosphere_of(pack)
     ok, delta, phi, mach, ddz, dphidz, dmdz, dmdv = freestream_derivs_k(atm, z, v)
     if not ok:
-        return False, vals, jac, mach
-    ok, f, fg, _ = derivatives_k(ax_f, xi_f, np.array([mach, alpha, elevon]), ints[13] != 0, 1)
+        return _failed(W, mach)
+    xf, xt = _x_at(pack, 0), _x_at(pack, 1)
+    W[xf], W[xf + 1], W[xf + 2] = mach, alpha, elevon
+    ok, of, df = _fit(pack, W, 0, 1)
     if not ok:
-        return False, vals, jac, mach
-    ok, t, tg, _ = derivatives_k(ax_t, xi_t, np.array([mach, alpha]), ints[14] != 0, 1)
+        return _failed(W, mach)
+    W[xt], W[xt + 1] = mach, alpha
+    ok, ot, dt = _fit(pack, W, 1, 1)
     if not ok:
-        return False, vals, jac, mach
+        return _failed(W, mach)
+    gf, gt = of + int(pack[_N_INTS + 9]), ot + int(pack[_N_INTS + 14])  # the gradients follow the values
     for r in range(3):
-        i = int(ints[r])
-        vals[r] = delta * f[i]
-        jac[r, 0] = ddz * f[i] + delta * fg[i, 0] * dmdz
-        jac[r, 1] = delta * fg[i, 0] * dmdv
-        jac[r, 2] = delta * fg[i, 1]
-        jac[r, 3] = delta * fg[i, 2]
-    tr, it = _t_ratio(t, ints, 3, ints[12] != 0)
-    ts = fl[0]
-    vals[3] = phi * ts * tr
-    jac[3, 0] = ts * (dphidz * tr + phi * tg[it, 0] * dmdz)
-    jac[3, 1] = ts * phi * tg[it, 0] * dmdv
-    jac[3, 2] = ts * phi * tg[it, 1]
-    return True, vals, jac, mach
+        i = int(pack[r])
+        f, g = W[of + i], gf + i * df
+        W[r] = delta * f
+        W[4 + 4 * r] = ddz * f + delta * W[g] * dmdz
+        W[5 + 4 * r] = delta * W[g] * dmdv
+        W[6 + 4 * r] = delta * W[g + 1]
+        W[7 + 4 * r] = delta * W[g + 2]
+    tr, it = _t_ratio(W, ot, 3, pack, pack[12] != 0.0)
+    ts, g = pack[_N_INTS], gt + it * dt
+    W[3] = phi * ts * tr
+    W[16] = ts * (dphidz * tr + phi * W[g] * dmdz)
+    W[17] = ts * phi * W[g] * dmdv
+    W[18] = ts * phi * W[g + 1]
+    W[19] = 0.0
+    return True, mach
 
 
 @njit
 def trimmed_jac_k(pack, z, v, alpha):
-    """(ok, values (lift, drag, δe_trim, T_max), jac ``(4, 3)`` over (z, v, α), Mach)."""
-    atm, _, _, _, _, ax_r, xi_r, ints, fl = unpack(pack)
-    vals, jac = np.full(4, np.nan), np.zeros((4, 3))
+    """(ok, values (lift, drag, δe_trim, T_max), jac ``(4, 3)`` over (z, v, α), Mach) of :func:`trimmed_jac_w`."""
+    W = work(pack)
+    ok, mach = trimmed_jac_w(pack, W, z, v, alpha)
+    return ok, W[:4].copy(), W[4:_OUT].copy().reshape(4, 4)[:, :3].copy(), mach
+
+
+@njit
+def trimmed_jac_w(pack, W, z, v, alpha):
+    """(ok, Mach); the values (lift, drag, δe_trim, T_max) into ``W[0:4]`` and their Jacobian over
+    (z, v, α) into ``W[4:20]`` (row-major ``(4, 4)``, its last column 0); NaN and zeros when not ok."""
+    atm = atmosphere_of(pack)
     ok, delta, phi, mach, ddz, dphidz, dmdz, dmdv = freestream_derivs_k(atm, z, v)
     if not ok:
-        return False, vals, jac, mach
-    ok, r, rg, _ = derivatives_k(ax_r, xi_r, np.array([mach, alpha]), ints[15] != 0, 1)
+        return _failed(W, mach)
+    xr = _x_at(pack, 2)
+    W[xr], W[xr + 1] = mach, alpha
+    ok, o, d = _fit(pack, W, 2, 1)
     if not ok:
-        return False, vals, jac, mach
+        return _failed(W, mach)
+    gr = o + int(pack[_N_INTS + 19])  # the gradient follows the values
     for row in range(2):
-        i = int(ints[6 + row])
-        vals[row] = delta * r[i]
-        jac[row, 0] = ddz * r[i] + delta * rg[i, 0] * dmdz
-        jac[row, 1] = delta * rg[i, 0] * dmdv
-        jac[row, 2] = delta * rg[i, 1]
-    ie = int(ints[8])
-    vals[2] = r[ie]
-    jac[2, 0], jac[2, 1], jac[2, 2] = rg[ie, 0] * dmdz, rg[ie, 0] * dmdv, rg[ie, 1]
-    tr, it = _t_ratio(r, ints, 9, ints[12] != 0)
-    ts = fl[0]
-    vals[3] = phi * ts * tr
-    jac[3, 0] = ts * (dphidz * tr + phi * rg[it, 0] * dmdz)
-    jac[3, 1] = ts * phi * rg[it, 0] * dmdv
-    jac[3, 2] = ts * phi * rg[it, 1]
-    return True, vals, jac, mach
+        i = int(pack[6 + row])
+        r, g = W[o + i], gr + i * d
+        W[row] = delta * r
+        W[4 + 4 * row] = ddz * r + delta * W[g] * dmdz
+        W[5 + 4 * row] = delta * W[g] * dmdv
+        W[6 + 4 * row] = delta * W[g + 1]
+    ie = int(pack[8])
+    g = gr + ie * d
+    W[2] = W[o + ie]
+    W[12], W[13], W[14] = W[g] * dmdz, W[g] * dmdv, W[g + 1]
+    tr, it = _t_ratio(W, o, 9, pack, pack[12] != 0.0)
+    ts, g = pack[_N_INTS], gr + it * d
+    W[3] = phi * ts * tr
+    W[16] = ts * (dphidz * tr + phi * W[g] * dmdz)
+    W[17] = ts * phi * W[g] * dmdv
+    W[18] = ts * phi * W[g + 1]
+    for row in range(4):
+        W[7 + 4 * row] = 0.0
+    return True, mach
 
 
-__all__ = ["full_jac_k", "make_pack", "point_full_k", "point_trimmed_k", "trimmed_jac_k", "unpack"]
+__all__ = ["atmosphere_of", "full_jac_k", "full_jac_w", "make_pack", "point_full_k", "point_full_w", "point_trimmed_k",
+           "point_trimmed_w", "trimmed_jac_k", "trimmed_jac_w", "work"]

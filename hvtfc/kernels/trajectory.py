@@ -23,7 +23,7 @@ import numpy as np
 from hvtfc.kernels._jit import njit
 from hvtfc.kernels.atmosphere import ratios_one
 from hvtfc.kernels.dynamics import combine_k
-from hvtfc.kernels.tfc_aero import point_full_k, point_trimmed_k, unpack
+from hvtfc.kernels.tfc_aero import atmosphere_of, point_full_w, point_trimmed_w, work
 
 _INF = math.inf
 
@@ -68,11 +68,17 @@ def inside_k(lim, atm, x, u, full_state):
 @njit
 def tfc_rates_k(pack, full_state, m, iyy, g, x, u, xdot):
     """(ok, δe [rad], T_max [R], Mach) and ẋ written into ``xdot``: the rates of eq. 2.1 / 2.23."""
+    return tfc_rates_w(pack, work(pack), full_state, m, iyy, g, x, u, xdot)
+
+
+@njit
+def tfc_rates_w(pack, W, full_state, m, iyy, g, x, u, xdot):
+    """:func:`tfc_rates_k` in the work area ``W`` (:func:`~hvtfc.kernels.tfc_aero.work`)."""
     if full_state:
-        ok, lift, drag, mom, t_max, mach = point_full_k(pack, x[1], x[4], x[3], u)
+        ok, lift, drag, mom, t_max, mach = point_full_w(pack, W, x[1], x[4], x[3], u)
         elevon, q = u, x[5]
     else:
-        ok, lift, drag, elevon, t_max, mach = point_trimmed_k(pack, x[1], x[4], x[3])
+        ok, lift, drag, elevon, t_max, mach = point_trimmed_w(pack, W, x[1], x[4], x[3])
         mom, q = 0.0, u
     if not ok:
         return False, elevon, t_max, mach
@@ -92,10 +98,10 @@ def tfc_rates_k(pack, full_state, m, iyy, g, x, u, xdot):
 
 
 @njit
-def _stage(pack, full_state, m, iyy, g, lim, x, u, xdot):
-    if not (math.isfinite(u) and inside_k(lim, unpack(pack)[0], x, u, full_state)):
+def _stage(pack, W, atm, full_state, m, iyy, g, lim, x, u, xdot):
+    if not (math.isfinite(u) and inside_k(lim, atm, x, u, full_state)):
         return False, 0.0, 0.0, 0.0
-    return tfc_rates_k(pack, full_state, m, iyy, g, x, u, xdot)
+    return tfc_rates_w(pack, W, full_state, m, iyy, g, x, u, xdot)
 
 
 @njit
@@ -107,6 +113,8 @@ def integrate_tfc_k(pack, full_state, m, iyy, g, lim, t, ustage, states, control
     ``controls[k]`` and ``rec[k] = (δe, T_max, Mach)`` of every step done.
     """
     nn, n = t.size, states.shape[1]
+    W = work(pack)
+    atm = atmosphere_of(pack)
     x = states[0].copy()
     xs = np.empty(n)
     k1, k2, k3, k4 = np.empty(n), np.empty(n), np.empty(n), np.empty(n)
@@ -114,27 +122,27 @@ def integrate_tfc_k(pack, full_state, m, iyy, g, lim, t, ustage, states, control
         tk = t[k]
         h = t[k + 1] - tk
         half = 0.5 * h
-        ok, el, tm, ma = _stage(pack, full_state, m, iyy, g, lim, x, ustage[k, 0], k1)
+        ok, el, tm, ma = _stage(pack, W, atm, full_state, m, iyy, g, lim, x, ustage[k, 0], k1)
         if not ok:
             return k
         for i in range(n):
             xs[i] = x[i] + half * k1[i]
-        if not _stage(pack, full_state, m, iyy, g, lim, xs, ustage[k, 1], k2)[0]:
+        if not _stage(pack, W, atm, full_state, m, iyy, g, lim, xs, ustage[k, 1], k2)[0]:
             return k
         for i in range(n):
             xs[i] = x[i] + half * k2[i]
-        if not _stage(pack, full_state, m, iyy, g, lim, xs, ustage[k, 2], k3)[0]:
+        if not _stage(pack, W, atm, full_state, m, iyy, g, lim, xs, ustage[k, 2], k3)[0]:
             return k
         for i in range(n):
             xs[i] = x[i] + h * k3[i]
-        if not _stage(pack, full_state, m, iyy, g, lim, xs, ustage[k, 3], k4)[0]:
+        if not _stage(pack, W, atm, full_state, m, iyy, g, lim, xs, ustage[k, 3], k4)[0]:
             return k
         combine_k(x, k1, k2, k3, k4, h, x)
         controls[k] = ustage[k, 0]
         rec[k, 0], rec[k, 1], rec[k, 2] = el, tm, ma
         states[k + 1] = x
     k = nn - 1  # the last node: outputs only
-    ok, el, tm, ma = _stage(pack, full_state, m, iyy, g, lim, x, ustage[k, 0], k1)
+    ok, el, tm, ma = _stage(pack, W, atm, full_state, m, iyy, g, lim, x, ustage[k, 0], k1)
     if not ok:
         return k
     controls[k] = ustage[k, 0]
@@ -142,4 +150,4 @@ def integrate_tfc_k(pack, full_state, m, iyy, g, lim, t, ustage, states, control
     return nn
 
 
-__all__ = ["inside_k", "integrate_tfc_k", "limits_array", "tfc_rates_k"]
+__all__ = ["inside_k", "integrate_tfc_k", "limits_array", "tfc_rates_k", "tfc_rates_w"]

@@ -24,7 +24,15 @@ import numpy as np
 from hvtfc.aero.surrogate import MachTFCAero
 from hvtfc.dynamics.models import Dynamics, FullState, ZeroMoment
 from hvtfc.kernels._jit import FLOAT_ERRORS
-from hvtfc.kernels.ocp import feedback_rollout_k, rk4_batch_k, rk4_hess_fd_batch_k, rk4_jac_batch_k
+from hvtfc.kernels.atmosphere import atmosphere_params
+from hvtfc.kernels.ocp import (
+    feedback_rollout_k,
+    inside_limits_k,
+    rk4_batch_k,
+    rk4_hess_fd_batch_k,
+    rk4_jac_batch_k,
+)
+from hvtfc.kernels.trajectory import limits_array
 from hvtfc.ocp.dpip.evaluation import fd_hessian_of_jacobian
 
 __all__ = ["CompiledStep"]
@@ -45,6 +53,9 @@ class CompiledStep:
         self.full = type(dyn) is FullState
         self._args = (dyn.aero.forces_pack(), self.full, float(dyn.mass),
                       float(dyn.iyy) if self.full else 0.0, float(dyn.g), self.dt)
+        self._atm = atmosphere_params(dyn.aero.atmosphere)
+        self._lims = limits_array(dyn.limits, self.full)
+        self._rolled: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
 
     @classmethod
     def for_model(cls, dyn: Dynamics, dt: float) -> CompiledStep | None:
@@ -61,6 +72,9 @@ class CompiledStep:
     def step(self, X: np.ndarray, U: np.ndarray) -> np.ndarray:
         """``x⁺`` ``(R, n)`` at rows ``X`` ``(R, n)`` [state units], ``U`` ``(R, 1)`` [control unit]."""
         X, U = _rows(X, U)
+        rolled = self._rolled
+        if rolled is not None and np.array_equal(rolled[0], X) and np.array_equal(rolled[1], U):
+            return rolled[2].copy()
         Xn = np.empty_like(X)
         if _run(rk4_batch_k, *self._args, X, U, Xn):
             return Xn
@@ -104,6 +118,9 @@ class CompiledStep:
         Fills ``Xn`` ``(K + 1, n)`` and ``Un`` ``(K, 1)`` for the nodes it
         completes and returns their count (0 when the kernels run as Python
         and meet a float error: the caller's loop then does every node).
+        A rollout that completes every node is remembered: :meth:`step` of
+        ``(Xn[:-1], Un)`` (the trial's next-state constraints) answers
+        ``Xn[1:]``, the same kernel's numbers, without stepping again.
 
         Args:
             X: current states ``(K + 1, n)``.
@@ -115,9 +132,23 @@ class CompiledStep:
             Un: trial controls ``(K, 1)``, written.
         """
         try:
-            return int(feedback_rollout_k(*self._args, X, U, ku, Ku, float(step), Xn, Un))
+            done = int(feedback_rollout_k(*self._args, X, U, ku, Ku, float(step), Xn, Un))
         except FLOAT_ERRORS:
             return 0
+        if done == U.shape[0]:
+            self._rolled = (Xn[:-1].copy(), Un.copy(), Xn[1:].copy())
+        return done
+
+    def inside(self, X: np.ndarray, U: np.ndarray) -> bool:
+        """Whether every node of ``X`` ``(K + 1, n)`` with ``U`` ``(K, 1)`` is inside the model's limits.
+
+        The compiled twin of :meth:`Dynamics.violations <hvtfc.dynamics.Dynamics.violations>`
+        over the nodes (the last state with the last control), by
+        :meth:`~hvtfc.dynamics.Dynamics.inside_one`'s arithmetic at each.
+        """
+        X = np.ascontiguousarray(X[:, : self.dyn.n], dtype=np.float64)
+        U = np.ascontiguousarray(U, dtype=np.float64).reshape(-1, 1)
+        return bool(inside_limits_k(self._lims, self._atm, self.full, X, U))
 
 
 def _rows(X, U):

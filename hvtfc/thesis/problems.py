@@ -229,8 +229,11 @@ def _temperature_constraint(cfg, dyn: Dynamics):
     return c, c_jac
 
 
-def _in_domain(dyn: Dynamics):
+def _in_domain(dyn: Dynamics, fast: CompiledStep | None = None):
+    """The trajectory check: every node inside ``dyn``'s limits (compiled with ``fast``, else the array path)."""
     def check(X, U):
+        if fast is not None:
+            return fast.inside(X, U)
         X = X[:, :dyn.n]
         bad, _ = dyn.violations(X[:-1], U)
         bad_last, _ = dyn.violations(X[-1:], U[-1:])
@@ -392,7 +395,7 @@ def build_ocp(number: int, cfg, aero, *, zones=None, hessian: str | None = None,
                    compiled)
     cost, g, g_jac, u0, zones, setup, rows = builder(cfg, aero, setup, zones)
     problem = Problem(x0=setup.x0, N=s.nodes, dynamics=setup.f, dynamics_jac=setup.f_jac, ineq=g, ineq_jac=g_jac,
-                      in_domain=_in_domain(dyn), name=f"OCP {number}", dynamics_point=setup.f_point,
+                      in_domain=_in_domain(dyn, fast), name=f"OCP {number}", dynamics_point=setup.f_point,
                       ineq_names=INEQ_NAMES[number] if fly is None else None, **cost,
                       **_compiled_terms(fast, setup))
     node_zones, between = zones if zones is not None else (None, None)

@@ -123,6 +123,58 @@ def test_the_feedback_rollout_is_the_node_by_node_loop(cfg, tfc_aero, number):
     assert fast.rollout(X, U, ku, Ku, 0.5, Xn, Un) == 7
 
 
+def test_a_completed_rollout_answers_the_next_state_step_bit_for_bit(cfg, tfc_aero):
+    """After a rollout of every node, step(Xn[:-1], Un) is Xn[1:] exactly, the batch kernel's own numbers."""
+    ocp = build_ocp(2, cfg, tfc_aero)
+    pb, K = ocp.problem, ocp.problem.N - 1
+    rng = np.random.default_rng(11)
+    U = ocp.u0 + _controls(2, rng, K) * 0.05
+    X = np.empty((K + 1, pb.n))
+    X[0] = pb.x0
+    for k in range(K):
+        X[k + 1] = ocp.dynamics.rk4_step(X[k], U[k], ocp.dt)
+    ku, Ku = rng.normal(0.0, 1e-3, (K, 1)), rng.normal(0.0, 1e-7, (K, 1, pb.n))
+    fast = CompiledStep.for_model(ocp.dynamics, ocp.dt)
+    Xn, Un = np.empty_like(X), np.empty_like(U)
+    assert fast.rollout(X, U, ku, Ku, 0.5, Xn, Un) == K
+    fresh = CompiledStep.for_model(ocp.dynamics, ocp.dt)  # no rollout remembered: it steps
+    want = fresh.step(Xn[:-1], Un)
+    got = fast.step(Xn[:-1], Un)
+    assert np.array_equal(got, Xn[1:]) and np.array_equal(got, want)
+    got[0, 0] += 1.0  # the answer is a copy
+    assert np.array_equal(fast.step(Xn[:-1], Un), want)
+    Um = Un.copy()
+    Um[3, 0] += 1e-9  # another batch is stepped, not answered from the rollout
+    np.testing.assert_array_equal(fast.step(Xn[:-1], Um), fresh.step(Xn[:-1], Um))
+    assert not np.array_equal(fast.step(Xn[:-1], Um)[3], Xn[4])
+
+
+@pytest.mark.parametrize("number", [1, 2, 3])
+def test_the_compiled_domain_check_is_the_array_paths(cfg, tfc_aero, number):
+    """in_domain compiled against Dynamics.violations: inside, and each limit crossed at one node (also NaN)."""
+    fast_pb = build_ocp(number, cfg, tfc_aero).problem
+    ref_pb = build_ocp(number, cfg, tfc_aero, compiled=False).problem
+    sol = solve_ocp(number, cfg, tfc_aero).result
+    X, U = sol.X, sol.U
+    assert fast_pb.in_domain(X, U) and ref_pb.in_domain(X, U)
+    dyn = build_ocp(number, cfg, tfc_aero).dynamics
+    lim = dyn.limits
+    cases = [(IALPHA, lim.alpha[1] + 1e-9), (IALPHA, lim.alpha[0] - 1e-9), (IZ, lim.altitude[1] + 1.0),
+             (IV, -1.0), (IV, np.nan), (IALPHA, np.nan)]
+    if lim.mach is not None:  # a speed just over the Mach limit at that node's altitude
+        z = X[40, IZ]
+        cases.append((IV, lim.mach[1] * dyn.aero.atmosphere.freestream(z, 1.0).speed_of_sound * (1 + 1e-9)))
+        cases.append((IV, lim.mach[1] * dyn.aero.atmosphere.freestream(z, 1.0).speed_of_sound * (1 - 1e-9)))
+    for node in (0, 40, X.shape[0] - 1):
+        for col, value in cases:
+            Xb = X.copy()
+            Xb[node, col] = value
+            assert fast_pb.in_domain(Xb, U) == ref_pb.in_domain(Xb, U), (node, col, value)
+    Ub = U.copy()
+    Ub[-1, 0] = np.nan  # the last control is checked with the last two states
+    assert fast_pb.in_domain(X, Ub) == ref_pb.in_domain(X, Ub)
+
+
 @pytest.mark.parametrize("number", [1, 2, 3])
 def test_dpip_takes_the_same_iterates_compiled_and_on_the_array_path(cfg, tfc_aero, number):
     """The same options, the same iterates: every iteration's cost and step, and the solution, to 1e-8."""
