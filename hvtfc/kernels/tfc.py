@@ -182,14 +182,28 @@ def fit_eval(AX, o_ax, XI, o_xi, d, n_out, strict, order, W, w0):
         a = o_ax + 5 * j
         legendre_flat((W[w0 + j] - AX[a]) * AX[a + 1] - 1.0, int(AX[a + 4]), order, W, o_rows + 3 * j * nmax, nmax)
     n0 = int(AX[o_ax + 4])
+    # local views of ξ, the rows and the two buffers: the inner loops then index distinct arrays
+    xi, rows = XI[o_xi:o_xi + n0 * size], W[o_rows:o_ids]
+    buf = W[o_work:o_work + 2 * ks]
     for t in range((order + 1) * size):
-        W[o_work + t] = 0.0
+        buf[t] = 0.0
     for i in range(n0):  # the first input: one pass over ξ for all orders
-        base = o_xi + i * size
-        for o in range(order + 1):
-            w, off = W[o_rows + o * nmax + i], o_work + o * size
+        base = i * size
+        if order == 0:
+            w = rows[i]
             for s in range(size):
-                W[off + s] += w * XI[base + s]
+                buf[s] += w * xi[base + s]
+        elif order == 1:
+            w0, w1 = rows[i], rows[nmax + i]
+            for s in range(size):
+                v = xi[base + s]
+                buf[s] += w0 * v
+                buf[size + s] += w1 * v
+        else:
+            for o in range(order + 1):
+                w, off = rows[o * nmax + i], o * size
+                for s in range(size):
+                    buf[off + s] += w * xi[base + s]
     for o in range(order + 1):  # ids (a, b): the derivative axes of each partial tensor (a ≤ b, -1: none)
         _ids_set(W, o_ids, kmax, 0, o, -1 if o == 0 else 0, 0 if o == 2 else -1)
     k_now, cur = order + 1, 0
@@ -197,7 +211,7 @@ def fit_eval(AX, o_ax, XI, o_xi, d, n_out, strict, order, W, w0):
         n = int(AX[o_ax + 5 * j + 4])
         size //= n
         nxt = 1 - cur
-        src, dst = o_work + cur * ks, o_work + nxt * ks
+        src, dst = cur * ks, nxt * ks
         k_new = 0
         for k in range(k_now):
             a0, b0 = _ids_get(W, o_ids, kmax, cur, 0, k), _ids_get(W, o_ids, kmax, cur, 1, k)
@@ -206,11 +220,11 @@ def fit_eval(AX, o_ax, XI, o_xi, d, n_out, strict, order, W, w0):
             for o in range(order - used + 1):
                 off = dst + k_new * size
                 for s in range(size):
-                    W[off + s] = 0.0
+                    buf[off + s] = 0.0
                 for i in range(n):
-                    w, base = W[o_rows + (3 * j + o) * nmax + i], off_in + i * size
+                    w, base = rows[(3 * j + o) * nmax + i], off_in + i * size
                     for s in range(size):
-                        W[off + s] += w * W[base + s]
+                        buf[off + s] += w * buf[base + s]
                 a, b = a0, b0
                 if o >= 1:
                     if a < 0:
@@ -222,11 +236,11 @@ def fit_eval(AX, o_ax, XI, o_xi, d, n_out, strict, order, W, w0):
                 _ids_set(W, o_ids, kmax, nxt, k_new, a, b)
                 k_new += 1
         k_now, cur = k_new, nxt
-    res = o_work + cur * ks
+    res = cur * ks
     for k in range(k_now):
         a, b = _ids_get(W, o_ids, kmax, cur, 0, k), _ids_get(W, o_ids, kmax, cur, 1, k)
         for o in range(n_out):
-            r = W[res + k * n_out + o]
+            r = buf[res + k * n_out + o]
             if a < 0:
                 W[o_val + o] = r
             elif b < 0:
