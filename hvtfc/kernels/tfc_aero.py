@@ -250,5 +250,19 @@ def trimmed_jac_w(pack, W, z, v, alpha):
     return True, mach
 
 
+@njit
+def trimmed_t_max_batch_k(pack, z, v, alpha, t_max, jac):
+    """T_max [R] of the trimmed fit and its partials over (z [ft], v [ft/s], α [rad]) at a batch of
+    conditions, into ``t_max`` ``(R,)`` and ``jac`` ``(R, 3)``; returns ok (False at the first row
+    :func:`trimmed_jac_w` cannot compute; the rest unfinished)."""
+    W = work(pack)
+    for r in range(z.shape[0]):
+        if not trimmed_jac_w(pack, W, z[r], v[r], alpha[r])[0]:
+            return False
+        t_max[r] = W[3]
+        jac[r, 0], jac[r, 1], jac[r, 2] = W[16], W[17], W[18]
+    return True
+
+
 __all__ = ["atmosphere_of", "full_jac_k", "full_jac_w", "make_pack", "point_full_k", "point_full_w", "point_trimmed_k",
-           "point_trimmed_w", "trimmed_jac_k", "trimmed_jac_w", "work"]
+           "point_trimmed_w", "trimmed_jac_k", "trimmed_jac_w", "trimmed_t_max_batch_k", "work"]

@@ -32,10 +32,11 @@ from hvtfc.kernels.ocp import (
     rk4_hess_fd_batch_k,
     rk4_jac_batch_k,
 )
+from hvtfc.kernels.tfc_aero import trimmed_t_max_batch_k
 from hvtfc.kernels.trajectory import limits_array
 from hvtfc.ocp.dpip.evaluation import fd_hessian_of_jacobian
 
-__all__ = ["CompiledStep"]
+__all__ = ["CompiledStep", "trimmed_t_max"]
 
 
 class CompiledStep:
@@ -149,6 +150,23 @@ class CompiledStep:
         X = np.ascontiguousarray(X[:, : self.dyn.n], dtype=np.float64)
         U = np.ascontiguousarray(U, dtype=np.float64).reshape(-1, 1)
         return bool(inside_limits_k(self._lims, self._atm, self.full, X, U))
+
+
+def trimmed_t_max(aero, z, v, alpha) -> tuple[np.ndarray, np.ndarray] | None:
+    """T_max [R] of ``aero``'s trimmed fit and its partials ``(R, 3)`` over (z, v, α), compiled; None where the
+    kernel cannot finish the batch (or ``aero`` is not the Mach TFC model), for the array path.
+
+    Args:
+        aero: the aero model (compiled only for :class:`~hvtfc.aero.surrogate.MachTFCAero`).
+        z: altitudes ``(R,)`` [ft].
+        v: airspeeds ``(R,)`` [ft/s].
+        alpha: angles of attack ``(R,)`` [rad].
+    """
+    if type(aero) is not MachTFCAero:
+        return None
+    z, v, alpha = (np.ascontiguousarray(a, dtype=np.float64).reshape(-1) for a in (z, v, alpha))
+    t, jac = np.empty(z.size), np.empty((z.size, 3))
+    return (t, jac) if _run(trimmed_t_max_batch_k, aero.kernel_pack(), z, v, alpha, t, jac) else None
 
 
 def _rows(X, U):

@@ -37,7 +37,7 @@ from hvtfc._memory import check_fits
 from hvtfc.dynamics import IALPHA, IV, IX, IZ, Dynamics, dynamics_from_config
 from hvtfc.errors import DomainError, InputError
 from hvtfc.kernels.atmosphere import mach_and_partials
-from hvtfc.ocp.compiled import CompiledStep
+from hvtfc.ocp.compiled import CompiledStep, trimmed_t_max
 from hvtfc.ocp.dpip import Options, Result, WarmStart, solve
 from hvtfc.ocp.problem import (
     FD_REL_STEP_JAC,
@@ -211,17 +211,23 @@ def _at_points(c, c_jac, setup):
     return [at_points(c, c_jac, setup.sampler, setup.x0)]
 
 
-def _temperature_constraint(cfg, dyn: Dynamics):
+def _temperature_constraint(cfg, dyn: Dynamics, compiled: bool = True):
+    """OCP 3's T_max at most ``ocp3.t_limit``: 1 row, scaled (compiled for the Mach TFC model, else the array path)."""
     limit = cfg.ocp3.t_limit
     n = dyn.n
 
+    def t_max(X, derivatives):
+        fast = trimmed_t_max(dyn.aero, X[:, IZ], X[:, IV], X[:, IALPHA]) if compiled else None
+        if fast is not None:
+            return fast[0], fast[1].T
+        r = dyn.aero.trimmed(X[:, IZ], X[:, IV], X[:, IALPHA], derivatives=derivatives)
+        return np.asarray(r["t_max"]), (np.asarray(r.jac["t_max"]) if derivatives else None)
+
     def c(X, j):
-        r = dyn.aero.trimmed(X[:, IZ], X[:, IV], X[:, IALPHA])
-        return ((np.asarray(r["t_max"]) - limit) / cr.SCALE_R).reshape(-1, 1)
+        return ((t_max(X, False)[0] - limit) / cr.SCALE_R).reshape(-1, 1)
 
     def c_jac(X, j):
-        r = dyn.aero.trimmed(X[:, IZ], X[:, IV], X[:, IALPHA], derivatives=True)
-        jt = np.asarray(r.jac["t_max"])  # d/d(altitude, velocity, alpha)
+        jt = t_max(X, True)[1]  # d/d(altitude, velocity, alpha)
         out = np.zeros((X.shape[0], 1, n))
         out[:, 0, IZ], out[:, 0, IV], out[:, 0, IALPHA] = jt[0] / cr.SCALE_R, jt[1] / cr.SCALE_R, jt[2] / cr.SCALE_R
         return out
@@ -345,7 +351,7 @@ def _ocp2(cfg, aero, setup: _Setup, zones):
 def _ocp3(cfg, aero, setup: _Setup, zones):
     """OCP 3: T_max ≤ T_limit and the trimmed domain on the next state, control cost, Q ≡ 0 start."""
     s, f, f_jac = cfg.ocp3, setup.f, setup.f_jac
-    tc, tc_jac = _temperature_constraint(cfg, setup.dyn)
+    tc, tc_jac = _temperature_constraint(cfg, setup.dyn, setup.compiled)
     dc, dc_jac = _trimmed_domain_constraint(cfg, setup.dyn, setup.compiled)
     g, g_jac = stack_constraints(next_state_constraint(tc, f, tc_jac, f_jac),
                                  next_state_constraint(dc, f, dc_jac, f_jac),

@@ -175,6 +175,24 @@ def test_the_compiled_domain_check_is_the_array_paths(cfg, tfc_aero, number):
     assert fast_pb.in_domain(X, Ub) == ref_pb.in_domain(X, Ub)
 
 
+def test_the_compiled_t_max_batch_is_the_array_paths(cfg, tfc_aero, strict_aero):
+    """OCP 3's T_max and its partials over (z, v, α) compiled against MachTFCAero.trimmed; None where it cannot finish."""
+    from hvtfc.ocp.compiled import trimmed_t_max
+
+    rng = np.random.default_rng(5)
+    z, v = rng.uniform(50_000.0, 90_000.0, 50), rng.uniform(5_500.0, 6_500.0, 50)
+    a = rng.uniform(*cfg.domains.trimmed_alpha, 50)
+    t, jac = trimmed_t_max(tfc_aero, z, v, a)
+    ref = tfc_aero.trimmed(z, v, a, derivatives=True)
+    np.testing.assert_allclose(t, ref["t_max"], rtol=1e-12)
+    jt = np.asarray(ref.jac["t_max"])
+    for col in range(3):
+        np.testing.assert_allclose(jac[:, col], jt[col], rtol=0.0, atol=1e-11 * np.abs(jt[col]).max())
+    v[7] = 12_000.0  # Mach about 12: outside the strict fit's Mach interval
+    assert trimmed_t_max(strict_aero, z, v, a) is None
+    assert trimmed_t_max(tfc_aero, z, np.where(np.arange(50) == 3, np.nan, v), a) is None
+
+
 @pytest.mark.parametrize("number", [1, 2, 3])
 def test_dpip_takes_the_same_iterates_compiled_and_on_the_array_path(cfg, tfc_aero, number):
     """The same options, the same iterates: every iteration's cost and step, and the solution, to 1e-8."""
