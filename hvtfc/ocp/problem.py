@@ -481,7 +481,7 @@ def next_state_constraint(
             cx, _ = fd_stage_jacobian(lambda Y, _V, j: c(Y, j), Xn, zero_u, k + 1, rel_step)
         else:
             cx = np.asarray(c_jac(Xn, k + 1), dtype=float)
-        return np.einsum("rpi,rij->rpj", cx, fx), np.einsum("rpi,rij->rpj", cx, fu)
+        return np.matmul(cx, fx), np.matmul(cx, fu)
 
     return g, g_jac
 

@@ -171,8 +171,8 @@ def between_constraint(c, c_jac, sampler: Sampler):
         gx, gu = [], []
         for s in range(sampler.size):
             cx = np.asarray(c_jac(Z[:, s], k, s), dtype=float)
-            gx.append(np.einsum("rpi,rij->rpj", cx, Zx[:, s]))
-            gu.append(np.einsum("rpi,rij->rpj", cx, Zu[:, s]))
+            gx.append(np.matmul(cx, Zx[:, s]))
+            gu.append(np.matmul(cx, Zu[:, s]))
         gx = np.concatenate(gx, axis=1)
         if X.shape[1] > n:
             gx = np.concatenate([gx, np.zeros(gx.shape[:2] + (X.shape[1] - n,))], axis=2)

@@ -128,7 +128,7 @@ def _stage_terms(d: Derivatives, Q: Quad, s: Array, y: Array, c: Array, mu: floa
         rhat = s * (c + y) - (s * y - mu)
         cz = np.concatenate([d.cx, d.cu], axis=2)  # (K, p, nz)
         Qz_f = Qz_f + np.einsum("kpi,kp->ki", cz, rhat / y)
-        Qzz_f = Qzz_f + np.einsum("kpi,kp,kpj->kij", cz, sig, cz)
+        Qzz_f = Qzz_f + np.matmul(np.swapaxes(cz, 1, 2), cz * sig[:, :, None])  # Σ_p cz_pi σ_p cz_pj
     Fz = np.concatenate([d.fx, d.fu], axis=2)  # (K, n, nz)
     FzT = np.ascontiguousarray(np.swapaxes(Fz, 1, 2))
     fzz = None
