@@ -257,6 +257,7 @@ class ClosedLoopCfg:
     replan_kkt_tol: float = bounded(1e-14, 1.0)  # KKT tolerance of a re-plan (the next one corrects)
     replan_hessian: str = bounded(choices=("full", "gauss-newton", "problem"))  # "problem": the OCP's own
     full_hessian_stages: int = bounded(0, 100_000)  # re-plans with at most this many stages left: full Hessian
+    full_hessian_after: int = bounded(0, 100_000)  # after this many fallbacks a flight's re-plans start full (0: never)
     fallback_hessian: str = bounded(choices=("full", "gauss-newton", "problem", "none"))  # 2nd attempt
     fallback_barrier: float = bounded(0.0, 1e3)  # smallest barrier the second attempt starts from
     fallback_max_iter: int = bounded(1, 100_000)  # DPIP iteration limit of the second attempt

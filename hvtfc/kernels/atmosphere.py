@@ -97,6 +97,31 @@ def freestream_derivs_k(params, z, v):
 
 
 @njit
+def freestream_second_k(params, z, v):
+    """:func:`freestream_derivs_k` with the second partials: (ok, δ, φ, M, δ_z, φ_z, M_z, M_v, δ_zz, φ_zz, M_zz,
+    M_zv) at altitude z [ft] and speed v [ft/s] (per ft and ft/s; M_vv is 0).
+
+    With h the geopotential altitude, h_z = (R/(R + z))² and h_zz = −2 R²/(R + z)³ (per km per ft):
+    φ_zz = λ/T_SL h_zz, δ_zz = −g₀M/(R T_SL) (δ_z h_z/φ − δ φ_z h_z/φ² + δ h_zz/φ), and from
+    M = v/(a_SL √φ): M_zz = −(M_z φ_z + M φ_zz)/(2φ) + M φ_z²/(2φ²), M_zv = −M_v φ_z/(2φ).
+    Inside a layer; at a layer base the lapse rate of the layer above is used.
+    """
+    ok, delta, phi, mach, ddz, dphidz, dmdz, dmdv = freestream_derivs_k(params, z, v)
+    if not ok:
+        return False, delta, phi, mach, ddz, dphidz, dmdz, dmdv, math.nan, math.nan, math.nan, math.nan
+    r = params[2]
+    h_z = (r / (r + z)) ** 2 / _FT_PER_KM
+    h_zz = -2.0 * r * r / (r + z) ** 3 / _FT_PER_KM
+    i = _layer(r * z / (r + z) / _FT_PER_KM)
+    phi_zz = _LAPSE[i] / _T_SL_K * h_zz
+    k = _GMR / _T_SL_K
+    delta_zz = -k * (ddz * h_z / phi - delta * dphidz * h_z / phi**2 + delta * h_zz / phi)
+    mach_zz = -(dmdz * dphidz + mach * phi_zz) / (2.0 * phi) + mach * dphidz**2 / (2.0 * phi**2)
+    mach_zv = -dmdv * dphidz / (2.0 * phi)
+    return True, delta, phi, mach, ddz, dphidz, dmdz, dmdv, delta_zz, phi_zz, mach_zz, mach_zv
+
+
+@njit
 def mach_batch_k(params, z, v):
     """(ok, Mach, ∂M/∂z [1/ft], ∂M/∂v [s/ft]) of a batch of altitudes z [ft] and speeds v [ft/s].
 
@@ -158,5 +183,14 @@ def freestream_one(atm, z: float, v: float) -> tuple[float, float, float, float]
         raise KernelFallback from exc
 
 
-__all__ = ["atmosphere_params", "dratios_one", "freestream_derivs_k", "freestream_k",
-           "freestream_one", "mach_and_partials", "mach_batch_k", "ratios_one"]
+__all__ = [
+    "atmosphere_params",
+    "dratios_one",
+    "freestream_derivs_k",
+    "freestream_k",
+    "freestream_one",
+    "freestream_second_k",
+    "mach_and_partials",
+    "mach_batch_k",
+    "ratios_one",
+]

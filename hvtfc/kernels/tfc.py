@@ -142,6 +142,61 @@ def _ids_set(W, o_ids, kmax, c, k, a, b):
 
 
 @njit
+def _first_axis(xi, rows, buf, n0, size, nmax, order):
+    """The first input's contraction: one pass over ξ for every order up to ``order``, into ``buf``."""
+    for t in range((order + 1) * size):
+        buf[t] = 0.0
+    for i in range(n0):
+        base = i * size
+        if order == 0:
+            r0 = rows[i]
+            for s in range(size):
+                buf[s] += r0 * xi[base + s]
+        elif order == 1:  # each ξ entry loaded once for the value and the first partial
+            r0, r1 = rows[i], rows[nmax + i]
+            for s in range(size):
+                v = xi[base + s]
+                buf[s] += r0 * v
+                buf[size + s] += r1 * v
+        else:
+            for o in range(order + 1):
+                r, off = rows[o * nmax + i], o * size
+                for s in range(size):
+                    buf[off + s] += r * xi[base + s]
+
+
+@njit
+def _next_axis(rows, buf, W, o_ids, kmax, ks, j, n, size, nmax, order, k_now, cur):
+    """Input ``j``'s contraction of the ``k_now`` partial tensors in buffer ``cur`` into the other; returns their new count."""
+    nxt = 1 - cur
+    src, dst = cur * ks, nxt * ks
+    k_new = 0
+    for k in range(k_now):
+        a0, b0 = _ids_get(W, o_ids, kmax, cur, 0, k), _ids_get(W, o_ids, kmax, cur, 1, k)
+        used = (a0 >= 0) + (b0 >= 0)
+        off_in = src + k * size * n
+        for o in range(order - used + 1):
+            off = dst + k_new * size
+            for s in range(size):
+                buf[off + s] = 0.0
+            for i in range(n):
+                r, base = rows[(3 * j + o) * nmax + i], off_in + i * size
+                for s in range(size):
+                    buf[off + s] += r * buf[base + s]
+            a, b = a0, b0
+            if o >= 1:
+                if a < 0:
+                    a = j
+                else:
+                    b = j
+            if o == 2:
+                b = j
+            _ids_set(W, o_ids, kmax, nxt, k_new, a, b)
+            k_new += 1
+    return k_new
+
+
+@njit
 def fit_eval(AX, o_ax, XI, o_xi, d, n_out, strict, order, W, w0):
     """One fit at one point, to ``order`` (0, 1 or 2), all in flat float arrays; returns ok.
 
@@ -185,57 +240,15 @@ def fit_eval(AX, o_ax, XI, o_xi, d, n_out, strict, order, W, w0):
     # local views of ξ, the rows and the two buffers: the inner loops then index distinct arrays
     xi, rows = XI[o_xi:o_xi + n0 * size], W[o_rows:o_ids]
     buf = W[o_work:o_work + 2 * ks]
-    for t in range((order + 1) * size):
-        buf[t] = 0.0
-    for i in range(n0):  # the first input: one pass over ξ for all orders
-        base = i * size
-        if order == 0:
-            w = rows[i]
-            for s in range(size):
-                buf[s] += w * xi[base + s]
-        elif order == 1:
-            w0, w1 = rows[i], rows[nmax + i]
-            for s in range(size):
-                v = xi[base + s]
-                buf[s] += w0 * v
-                buf[size + s] += w1 * v
-        else:
-            for o in range(order + 1):
-                w, off = rows[o * nmax + i], o * size
-                for s in range(size):
-                    buf[off + s] += w * xi[base + s]
+    _first_axis(xi, rows, buf, n0, size, nmax, order)
     for o in range(order + 1):  # ids (a, b): the derivative axes of each partial tensor (a ≤ b, -1: none)
         _ids_set(W, o_ids, kmax, 0, o, -1 if o == 0 else 0, 0 if o == 2 else -1)
     k_now, cur = order + 1, 0
     for j in range(1, d):
         n = int(AX[o_ax + 5 * j + 4])
         size //= n
-        nxt = 1 - cur
-        src, dst = cur * ks, nxt * ks
-        k_new = 0
-        for k in range(k_now):
-            a0, b0 = _ids_get(W, o_ids, kmax, cur, 0, k), _ids_get(W, o_ids, kmax, cur, 1, k)
-            used = (a0 >= 0) + (b0 >= 0)
-            off_in = src + k * size * n
-            for o in range(order - used + 1):
-                off = dst + k_new * size
-                for s in range(size):
-                    buf[off + s] = 0.0
-                for i in range(n):
-                    w, base = rows[(3 * j + o) * nmax + i], off_in + i * size
-                    for s in range(size):
-                        buf[off + s] += w * buf[base + s]
-                a, b = a0, b0
-                if o >= 1:
-                    if a < 0:
-                        a = j
-                    else:
-                        b = j
-                if o == 2:
-                    b = j
-                _ids_set(W, o_ids, kmax, nxt, k_new, a, b)
-                k_new += 1
-        k_now, cur = k_new, nxt
+        k_now = _next_axis(rows, buf, W, o_ids, kmax, ks, j, n, size, nmax, order, k_now, cur)
+        cur = 1 - cur
     res = cur * ks
     for k in range(k_now):
         a, b = _ids_get(W, o_ids, kmax, cur, 0, k), _ids_get(W, o_ids, kmax, cur, 1, k)

@@ -32,7 +32,7 @@ import math
 import numpy as np
 
 from hvtfc.kernels._jit import njit
-from hvtfc.kernels.atmosphere import freestream_derivs_k, freestream_k
+from hvtfc.kernels.atmosphere import freestream_derivs_k, freestream_k, freestream_second_k
 from hvtfc.kernels.tfc import fit_eval, fit_work_size
 
 _NAN = math.nan
@@ -251,6 +251,43 @@ def trimmed_jac_w(pack, W, z, v, alpha):
 
 
 @njit
+def trimmed_forces_second_w(pack, W, z, v, alpha, out):
+    """Lift and drag [lbf/ft] of the trimmed fit with their first and second partials over (z, v, α); returns ok.
+
+    ``out`` ``(2, 10)``: per force (lift, drag) the value, the gradient (∂/∂z, ∂/∂v, ∂/∂α) and the
+    Hessian entries (zz, zv, zα, vv, vα, αα), in ft, ft/s and rad. The chain rule through
+    F = δ(z) C(M(z, v), α) with C the fit (its second partials from :func:`~hvtfc.kernels.tfc.fit_eval`)
+    and δ, M from :func:`~hvtfc.kernels.atmosphere.freestream_second_k`.
+    """
+    res = freestream_second_k(atmosphere_of(pack), z, v)
+    if not res[0]:
+        return False
+    _, delta, _, mach, dz, _, mz, mv, dzz, _, mzz, mzv = res
+    xr = _x_at(pack, 2)
+    W[xr], W[xr + 1] = mach, alpha
+    ok, o, d = _fit(pack, W, 2, 2)
+    if not ok:
+        return False
+    n_out = int(pack[_N_INTS + 19])
+    og, oh = o + n_out, o + n_out + n_out * d
+    for row in range(2):
+        i = int(pack[6 + row])
+        c, cm, ca = W[o + i], W[og + i * d], W[og + i * d + 1]
+        cmm, cma, caa = W[oh + i * d * d], W[oh + i * d * d + 1], W[oh + i * d * d + 3]
+        out[row, 0] = delta * c
+        out[row, 1] = dz * c + delta * cm * mz
+        out[row, 2] = delta * cm * mv
+        out[row, 3] = delta * ca
+        out[row, 4] = dzz * c + 2.0 * dz * cm * mz + delta * (cmm * mz * mz + cm * mzz)
+        out[row, 5] = dz * cm * mv + delta * (cmm * mz * mv + cm * mzv)
+        out[row, 6] = dz * ca + delta * cma * mz
+        out[row, 7] = delta * cmm * mv * mv
+        out[row, 8] = delta * cma * mv
+        out[row, 9] = delta * caa
+    return True
+
+
+@njit
 def trimmed_t_max_batch_k(pack, z, v, alpha, t_max, jac):
     """T_max [R] of the trimmed fit and its partials over (z [ft], v [ft/s], α [rad]) at a batch of
     conditions, into ``t_max`` ``(R,)`` and ``jac`` ``(R, 3)``; returns ok (False at the first row
@@ -265,4 +302,5 @@ def trimmed_t_max_batch_k(pack, z, v, alpha, t_max, jac):
 
 
 __all__ = ["atmosphere_of", "full_jac_k", "full_jac_w", "make_pack", "point_full_k", "point_full_w", "point_trimmed_k",
-           "point_trimmed_w", "trimmed_jac_k", "trimmed_jac_w", "trimmed_t_max_batch_k", "work"]
+           "point_trimmed_w", "trimmed_forces_second_w", "trimmed_jac_k", "trimmed_jac_w", "trimmed_t_max_batch_k",
+           "work"]

@@ -32,6 +32,7 @@ from hvtfc.kernels.ocp import (
     rk4_hess_fd_batch_k,
     rk4_jac_batch_k,
 )
+from hvtfc.kernels.second_order import zero_moment_rk4_second_batch_k
 from hvtfc.kernels.tfc_aero import trimmed_t_max_batch_k
 from hvtfc.kernels.trajectory import limits_array
 from hvtfc.ocp.dpip.evaluation import fd_hessian_of_jacobian
@@ -46,12 +47,15 @@ class CompiledStep:
         dyn: a :class:`~hvtfc.dynamics.FullState` or :class:`~hvtfc.dynamics.ZeroMoment`
             model (exactly those classes) with the Mach TFC aero model.
         dt: the step [s].
+        exact_second: :meth:`hessians` of the zero-moment model exact
+            (:mod:`hvtfc.kernels.second_order`) instead of differenced.
     """
 
-    def __init__(self, dyn: Dynamics, dt: float) -> None:
+    def __init__(self, dyn: Dynamics, dt: float, exact_second: bool = True) -> None:
         self.dyn = dyn
         self.dt = float(dt)
         self.full = type(dyn) is FullState
+        self.exact_second = bool(exact_second) and not self.full
         self._args = (dyn.aero.forces_pack(), self.full, float(dyn.mass),
                       float(dyn.iyy) if self.full else 0.0, float(dyn.g), self.dt)
         self._atm = atmosphere_params(dyn.aero.atmosphere)
@@ -59,16 +63,17 @@ class CompiledStep:
         self._rolled: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
 
     @classmethod
-    def for_model(cls, dyn: Dynamics, dt: float) -> CompiledStep | None:
+    def for_model(cls, dyn: Dynamics, dt: float, exact_second: bool = True) -> CompiledStep | None:
         """A :class:`CompiledStep` for ``dyn`` when the kernels cover it, else None.
 
         Args:
             dyn: the equations of motion with their aero model.
             dt: the step [s].
+            exact_second: exact second partials where the kernels have them (the zero-moment model).
         """
         if type(dyn) not in (FullState, ZeroMoment) or type(dyn.aero) is not MachTFCAero:
             return None
-        return cls(dyn, dt)
+        return cls(dyn, dt, exact_second)
 
     def step(self, X: np.ndarray, U: np.ndarray) -> np.ndarray:
         """``x⁺`` ``(R, n)`` at rows ``X`` ``(R, n)`` [state units], ``U`` ``(R, 1)`` [control unit]."""
@@ -91,20 +96,24 @@ class CompiledStep:
         return self.dyn.rk4_step(X, U, self.dt, jacobian=True)[1:]
 
     def hessians(self, X: np.ndarray, U: np.ndarray, rel: float):
-        """``(Fxx, Fxu, Fuu)`` by central differences of :meth:`jacobians` (relative step ``rel``), symmetrised.
+        """``(Fxx, Fxu, Fuu)``: exact (:attr:`exact_second`) or by central differences of :meth:`jacobians`.
 
-        The arithmetic of the solver's own fallback
-        (:func:`hvtfc.ocp.problem.fd_stage_jacobian` of the Jacobian); shapes
-        ``(R, n, n, n)``, ``(R, n, n, 1)``, ``(R, n, 1, 1)``.
+        The differences (relative step ``rel``, symmetrised) are the arithmetic of the solver's
+        own fallback (:func:`hvtfc.ocp.problem.fd_stage_jacobian` of the Jacobian), also where
+        the exact kernel cannot finish a batch; shapes ``(R, n, n, n)``, ``(R, n, n, 1)``,
+        ``(R, n, 1, 1)``.
 
         Args:
             X: states ``(R, n)``.
             U: controls ``(R, 1)``.
-            rel: relative step (step of component j: ``rel · max(1, |z_j|)``).
+            rel: relative step of the differences (step of component j: ``rel · max(1, |z_j|)``).
         """
         X, U = _rows(X, U)
         R, n = X.shape
         H = np.empty((R, n, n + 1, n + 1))
+        pack, _, m, _, g, dt = self._args
+        if self.exact_second and _run(zero_moment_rk4_second_batch_k, pack, m, g, dt, X, U, H):
+            return H[..., :n, :n], H[..., :n, n:], H[..., n:, n:]
         if not _run(rk4_hess_fd_batch_k, *self._args, X, U, float(rel), H):
             H = fd_hessian_of_jacobian(lambda A, B, _k: self.jacobians(A, B), X, U, np.arange(X.shape[0]), rel)
         return H[..., :n, :n], H[..., :n, n:], H[..., n:, n:]

@@ -134,6 +134,7 @@ class OCPPlanner:
         self.full_state_plant = plant_model == "full-state" or self.number == 1
         self.force_factors = [1.0, 1.0]  # the estimated truth/model lift and drag factors [-]
         self._cold = None  # the last problem's cold start (its controls and options)
+        self.fallbacks = 0  # re-plans of this flight that needed the fallback
         self._ocp0 = build_ocp(self.number, cfg, self.aero, zones=payload.zones)
 
     def observe(self, x, u: float, lift: float, drag: float) -> None:
@@ -220,7 +221,9 @@ class OCPPlanner:
 
         The DPIP options are ``closed_loop.replan_*``; with at most ``closed_loop.full_hessian_stages``
         stages left the Hessian is the full one (there an unreachable terminal target leaves a large
-        residual that Gauss–Newton converges to slowly, and the stages are few).
+        residual that Gauss–Newton converges to slowly, and the stages are few), and so it is once
+        ``closed_loop.full_hessian_after`` re-plans of the flight needed the fallback (a hard case:
+        Gauss–Newton would crawl to its iteration limit every time).
         """
         cfg = self._config_from(x0, start)
         zones = zone_masks(self.cfg, guess.X[:, IX]) if self.number == 2 else None
@@ -237,7 +240,8 @@ class OCPPlanner:
         opts = dataclasses.replace(ocp.options, max_iter=c.replan_max_iter, kkt_tol=c.replan_kkt_tol)
         if c.replan_hessian != "problem":
             opts = dataclasses.replace(opts, hessian=c.replan_hessian)
-        if len(self.times) - 1 - start <= c.full_hessian_stages:  # the end: a large residual, few stages
+        if (len(self.times) - 1 - start <= c.full_hessian_stages  # the end: a large residual, few stages
+                or 0 < c.full_hessian_after <= self.fallbacks):
             opts = dataclasses.replace(opts, hessian="full")
         return problem, opts
 
@@ -259,9 +263,11 @@ class OCPPlanner:
 
         ``closed_loop.fallback_hessian`` ("none": no second attempt) from a barrier of at
         least ``closed_loop.fallback_barrier``, at most ``closed_loop.fallback_max_iter``
-        iterations, the same KKT tolerance.
+        iterations, the same KKT tolerance. Each call counts one re-plan that needed it
+        (:attr:`fallbacks`, which :meth:`problem` reads).
         """
         c = self.cfg.closed_loop
+        self.fallbacks += 1
         if c.fallback_hessian == "none":
             return None
         hessian = options.hessian if c.fallback_hessian == "problem" else c.fallback_hessian

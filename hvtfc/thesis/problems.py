@@ -36,8 +36,7 @@ import numpy as np
 from hvtfc._memory import check_fits
 from hvtfc.dynamics import IALPHA, IV, IX, IZ, Dynamics, dynamics_from_config
 from hvtfc.errors import DomainError, InputError
-from hvtfc.kernels.atmosphere import mach_and_partials
-from hvtfc.ocp.compiled import CompiledStep, trimmed_t_max
+from hvtfc.ocp.compiled import CompiledStep
 from hvtfc.ocp.dpip import Options, Result, WarmStart, solve
 from hvtfc.ocp.problem import (
     FD_REL_STEP_JAC,
@@ -49,7 +48,7 @@ from hvtfc.ocp.problem import (
     stack_constraints,
 )
 from hvtfc.thesis import constraint_rows as cr
-from hvtfc.thesis.constraint_rows import INACTIVE, INEQ_NAMES
+from hvtfc.thesis.constraint_rows import INEQ_NAMES
 from hvtfc.thesis.costs import control_cost, tracking_cost
 from hvtfc.thesis.flyable import (
     Sampler,
@@ -60,7 +59,15 @@ from hvtfc.thesis.flyable import (
     variant_settings,
     with_rate_penalty,
 )
-from hvtfc.thesis.zones import deepest_incursion, zone_masks, zones_from_config
+from hvtfc.thesis.path_constraints import (
+    alpha_constraint,
+    in_domain_check,
+    mach_and_grad,
+    temperature_constraint,
+    trimmed_domain_constraint,
+    zone_constraint,
+)
+from hvtfc.thesis.zones import deepest_incursion, zone_masks
 
 
 @dataclass(frozen=True)
@@ -143,109 +150,11 @@ def _compiled_terms(fast: CompiledStep | None, setup) -> dict:
             "dynamics_hess": lambda X, U, k: fast.hessians(X, U, FD_REL_STEP_JAC)}
 
 
-def _mach_and_grad(dyn: Dynamics, X, compiled: bool = True):
-    """Mach number of states ``(R, n)`` and its partials w.r.t. z [1/ft] and v [s/ft].
-
-    ``compiled``: one compiled batch (:func:`~hvtfc.kernels.atmosphere.mach_and_partials`);
-    else the array path's freestream.
-    """
-    if compiled:
-        return mach_and_partials(dyn.aero.atmosphere, X[:, IZ], X[:, IV])
-    fs = dyn.aero.atmosphere.freestream(X[:, IZ], X[:, IV], derivatives=True)
-    return fs.mach, fs.dmach_dz, fs.dmach_dv
-
-
-def _trimmed_domain_constraint(cfg, dyn: Dynamics, compiled: bool = True):
-    """α and M inside the trimmed domain: 4 rows, scaled (Mach by :func:`_mach_and_grad`)."""
-    a_lo, a_hi = cfg.domains.trimmed_alpha
-    m_lo, m_hi = cfg.domains.mach
-    n = dyn.n
-
-    def c(X, j):
-        mach, _, _ = _mach_and_grad(dyn, X, compiled)
-        a = X[:, IALPHA]
-        return np.stack([(a - a_hi) / cr.SCALE_RAD, (a_lo - a) / cr.SCALE_RAD,
-                         (mach - m_hi) / cr.SCALE_MACH, (m_lo - mach) / cr.SCALE_MACH], axis=1)
-
-    def c_jac(X, j):
-        r = X.shape[0]
-        out = np.zeros((r, 4, n))
-        _, dmdz, dmdv = _mach_and_grad(dyn, X, compiled)
-        out[:, 0, IALPHA] = 1.0 / cr.SCALE_RAD
-        out[:, 1, IALPHA] = -1.0 / cr.SCALE_RAD
-        out[:, 2, IZ], out[:, 2, IV] = dmdz / cr.SCALE_MACH, dmdv / cr.SCALE_MACH
-        out[:, 3, IZ], out[:, 3, IV] = -dmdz / cr.SCALE_MACH, -dmdv / cr.SCALE_MACH
-        return out
-
-    return c, c_jac
-
-
-def _zone_constraint(cfg, n: int, zones: np.ndarray):
-    """Each zone's margin at the nodes of its node set, switched off (INACTIVE) elsewhere.
-
-    ``zones`` ``(2, ...)`` is indexed by the constraint's point index ``j``
-    (a node, or for the between-node points the pair ``(k, s)``).
-    """
-    geometry = zones_from_config(cfg)
-    zones = np.asarray(zones, dtype=bool)
-
-    def c(X, *j):
-        j = tuple(np.asarray(a) for a in j)
-        return np.stack([np.where(zones[(i, *j)], zone.margin(X[:, IZ]) / cr.SCALE_FT, INACTIVE)
-                         for i, zone in enumerate(geometry)], axis=1)
-
-    def c_jac(X, *j):
-        j = tuple(np.asarray(a) for a in j)
-        out = np.zeros((X.shape[0], len(geometry), X.shape[1]))
-        for i, zone in enumerate(geometry):
-            out[:, i, IZ] = np.where(zones[(i, *j)], zone.dmargin_dz / cr.SCALE_FT, 0.0)
-        return out
-
-    return c, c_jac
-
-
 def _at_points(c, c_jac, setup):
     """A node constraint also at the between-node points (:func:`~hvtfc.thesis.flyable.at_points`)."""
     if setup.sampler is None or setup.sampler.size == 0:
         return []
     return [at_points(c, c_jac, setup.sampler, setup.x0)]
-
-
-def _temperature_constraint(cfg, dyn: Dynamics, compiled: bool = True):
-    """OCP 3's T_max at most ``ocp3.t_limit``: 1 row, scaled (compiled for the Mach TFC model, else the array path)."""
-    limit = cfg.ocp3.t_limit
-    n = dyn.n
-
-    def t_max(X, derivatives):
-        fast = trimmed_t_max(dyn.aero, X[:, IZ], X[:, IV], X[:, IALPHA]) if compiled else None
-        if fast is not None:
-            return fast[0], fast[1].T
-        r = dyn.aero.trimmed(X[:, IZ], X[:, IV], X[:, IALPHA], derivatives=derivatives)
-        return np.asarray(r["t_max"]), (np.asarray(r.jac["t_max"]) if derivatives else None)
-
-    def c(X, j):
-        return ((t_max(X, False)[0] - limit) / cr.SCALE_R).reshape(-1, 1)
-
-    def c_jac(X, j):
-        jt = t_max(X, True)[1]  # d/d(altitude, velocity, alpha)
-        out = np.zeros((X.shape[0], 1, n))
-        out[:, 0, IZ], out[:, 0, IV], out[:, 0, IALPHA] = jt[0] / cr.SCALE_R, jt[1] / cr.SCALE_R, jt[2] / cr.SCALE_R
-        return out
-
-    return c, c_jac
-
-
-def _in_domain(dyn: Dynamics, fast: CompiledStep | None = None):
-    """The trajectory check: every node inside ``dyn``'s limits (compiled with ``fast``, else the array path)."""
-    def check(X, U):
-        if fast is not None:
-            return fast.inside(X, U)
-        X = X[:, :dyn.n]
-        bad, _ = dyn.violations(X[:-1], U)
-        bad_last, _ = dyn.violations(X[-1:], U[-1:])
-        return not (bad.any() or bad_last.any())
-
-    return check
 
 
 def _options(cfg, number: int, hessian: str | None, max_iter: int | None, aero) -> Options:
@@ -262,22 +171,6 @@ def _options(cfg, number: int, hessian: str | None, max_iter: int | None, aero) 
         infeasibility_tol_factor=s.infeasibility_tol or None,
         dual_step=s.dual_step == "separate",
     )
-
-
-def _alpha_constraint(cfg):
-    """OCP 1's α inside ``domains.alpha``: 2 rows, scaled."""
-    a_lo, a_hi = cfg.domains.alpha
-
-    def ca(X, j):
-        a = X[:, IALPHA]
-        return np.stack([(a - a_hi) / cr.SCALE_RAD, (a_lo - a) / cr.SCALE_RAD], axis=1)
-
-    def ca_jac(X, j):
-        out = np.zeros((X.shape[0], 2, X.shape[1]))
-        out[:, 0, IALPHA], out[:, 1, IALPHA] = 1.0 / cr.SCALE_RAD, -1.0 / cr.SCALE_RAD
-        return out
-
-    return ca, ca_jac
 
 
 @dataclass(frozen=True)
@@ -304,7 +197,7 @@ def _ocp1(cfg, aero, setup: _Setup, zones):
     """
     s, x0 = cfg.ocp1, setup.x0
     lim = cfg.domains.elevon
-    ca, ca_jac = _alpha_constraint(cfg)
+    ca, ca_jac = alpha_constraint(cfg)
     trimmed_elevon0 = float(aero.trimmed(x0[IZ], x0[IV], x0[IALPHA])["elevon"])
     u0 = np.full((s.nodes - 1, 1), trimmed_elevon0)
     cost = tracking_cost(s.weight, setup.dt, s.alpha_ref, s.nodes)
@@ -335,13 +228,13 @@ def _ocp2(cfg, aero, setup: _Setup, zones):
         X = rollout(flight, u0)
         zones = zone_masks(cfg, X[:, IX]) if setup.fly is None else flyable_masks(cfg, setup.sampler, X, u0)
     node_zones, between = (zones, None) if setup.fly is None else zones
-    zc, zc_jac = _zone_constraint(cfg, setup.dyn.n, node_zones)
-    dc, dc_jac = _trimmed_domain_constraint(cfg, setup.dyn, setup.compiled)
+    zc, zc_jac = zone_constraint(cfg, setup.dyn.n, node_zones)
+    dc, dc_jac = trimmed_domain_constraint(cfg, setup.dyn, setup.compiled)
     pairs = [next_state_constraint(zc, f, zc_jac, f_jac), next_state_constraint(dc, f, dc_jac, f_jac)]
     zrows = cr.zone_rows(cfg)
     rows = (*zrows, *cr.TRIM_DOMAIN_ROWS)
     if setup.sampler is not None and setup.sampler.size:
-        bz, bz_jac = _zone_constraint(cfg, setup.dyn.n, between)
+        bz, bz_jac = zone_constraint(cfg, setup.dyn.n, between)
         pairs += [between_constraint(bz, bz_jac, setup.sampler), *_at_points(dc, dc_jac, setup)]
         rows += (*cr.between_rows(zrows, setup.sampler), *cr.between_rows(cr.TRIM_DOMAIN_ROWS, setup.sampler))
     g, g_jac = stack_constraints(*pairs)
@@ -351,8 +244,8 @@ def _ocp2(cfg, aero, setup: _Setup, zones):
 def _ocp3(cfg, aero, setup: _Setup, zones):
     """OCP 3: T_max ≤ T_limit and the trimmed domain on the next state, control cost, Q ≡ 0 start."""
     s, f, f_jac = cfg.ocp3, setup.f, setup.f_jac
-    tc, tc_jac = _temperature_constraint(cfg, setup.dyn, setup.compiled)
-    dc, dc_jac = _trimmed_domain_constraint(cfg, setup.dyn, setup.compiled)
+    tc, tc_jac = temperature_constraint(cfg, setup.dyn, setup.compiled)
+    dc, dc_jac = trimmed_domain_constraint(cfg, setup.dyn, setup.compiled)
     g, g_jac = stack_constraints(next_state_constraint(tc, f, tc_jac, f_jac),
                                  next_state_constraint(dc, f, dc_jac, f_jac),
                                  *_at_points(tc, tc_jac, setup), *_at_points(dc, dc_jac, setup))
@@ -366,7 +259,8 @@ PROBLEMS = {1: ("full-state", _ocp1), 2: ("zero-moment", _ocp2), 3: ("zero-momen
 
 
 def build_ocp(number: int, cfg, aero, *, zones=None, hessian: str | None = None,
-              max_iter: int | None = None, variant: str = "thesis", compiled: bool = True) -> OCP:
+              max_iter: int | None = None, variant: str = "thesis", compiled: bool = True,
+              exact_second: bool = True) -> OCP:
     """OCP ``number`` (1, 2 or 3) with aerodynamics ``aero``, every parameter from ``cfg``.
 
     Args:
@@ -381,6 +275,9 @@ def build_ocp(number: int, cfg, aero, *, zones=None, hessian: str | None = None,
         compiled: with the Mach TFC model, step, Jacobians, second partials and
             the line search's rollouts in compiled code (:mod:`hvtfc.ocp.compiled`);
             False: the array path throughout (the reference they are tested against).
+        exact_second: compiled, the full Hessian's second partials of the zero-moment step
+            exact (:mod:`hvtfc.kernels.second_order`); False: central differences of the exact
+            Jacobians, the array path's arithmetic.
     """
     if number not in PROBLEMS:
         raise InputError(f"problem {number!r} is unknown; allowed: 1, 2, 3")
@@ -390,7 +287,7 @@ def build_ocp(number: int, cfg, aero, *, zones=None, hessian: str | None = None,
     dt = s.tf / (s.nodes - 1)
     start = np.asarray(cfg.simulation.start, dtype=float)
     x0 = start[:dyn.n]
-    fast = CompiledStep.for_model(dyn, dt) if compiled else None
+    fast = CompiledStep.for_model(dyn, dt, exact_second) if compiled else None
     f, f_jac = _rk4_pair(dyn, dt, fast)
     fly = variant_settings(cfg, number, variant)
     sampler = None if fly is None else Sampler(dyn, dt, fly.between, fly.samples)
@@ -401,7 +298,7 @@ def build_ocp(number: int, cfg, aero, *, zones=None, hessian: str | None = None,
                    compiled)
     cost, g, g_jac, u0, zones, setup, rows = builder(cfg, aero, setup, zones)
     problem = Problem(x0=setup.x0, N=s.nodes, dynamics=setup.f, dynamics_jac=setup.f_jac, ineq=g, ineq_jac=g_jac,
-                      in_domain=_in_domain(dyn, fast), name=f"OCP {number}", dynamics_point=setup.f_point,
+                      in_domain=in_domain_check(dyn, fast), name=f"OCP {number}", dynamics_point=setup.f_point,
                       ineq_names=INEQ_NAMES[number] if fly is None else None, **cost,
                       **_compiled_terms(fast, setup))
     node_zones, between = zones if zones is not None else (None, None)
@@ -475,7 +372,7 @@ def constraint_violations(cfg, number: int, dyn: Dynamics, X: np.ndarray, U: np.
     lo, hi = cfg.domains.trimmed_alpha
     a = X[1:, IALPHA]
     out["alpha_rad"] = float(max(0.0, np.max(a - hi), np.max(lo - a)))
-    mach, _, _ = _mach_and_grad(dyn, X[1:])
+    mach, _, _ = mach_and_grad(dyn, X[1:])
     m_lo, m_hi = cfg.domains.mach
     out["mach"] = float(max(0.0, np.max(mach - m_hi), np.max(m_lo - mach)))
     if number == 2:

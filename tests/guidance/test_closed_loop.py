@@ -178,3 +178,24 @@ def test_measured_force_factors_reach_a_speed_the_surrogate_alone_misses(ocp2_pa
     assert blind["velocity_fps"] < -cfg.closed_loop.tol_velocity_fps, blind
     assert abs(measured["velocity_fps"]) < 0.05 and abs(measured["altitude_ft"]) < 0.5, measured
     assert r["replan_failures"] == 0 and r["success"], r["error"]
+
+
+def test_a_flight_s_re_plans_start_full_once_enough_of_them_needed_the_fallback(ocp2_payload):
+    """closed_loop.full_hessian_after: Gauss-Newton first until that many fallbacks, then the full Hessian."""
+    p = _planner(ocp2_payload, 0.0)
+    after = p.cfg.closed_loop.full_hessian_after
+    assert after >= 1 and p.cfg.closed_loop.replan_hessian == "gauss-newton"
+    nominal = ocp2_payload.nominal
+    guess = nominal.shifted(1)
+    x0 = nominal.X[1]
+    hessians = []
+    for _ in range(after + 1):
+        _, opts = p.problem(x0, 1, guess)
+        hessians.append(opts.hessian)
+        assert p.fallback(opts)[0].hessian == "full"  # the attempt after the first
+    assert hessians == ["gauss-newton"] * after + ["full"] and p.fallbacks == after + 1
+    never = _planner(dataclasses.replace(ocp2_payload, cfg=dataclasses.replace(
+        ocp2_payload.cfg, closed_loop=dataclasses.replace(ocp2_payload.cfg.closed_loop, full_hessian_after=0))), 0.0)
+    for _ in range(after + 2):
+        never.fallback(never.problem(x0, 1, guess)[1])
+    assert never.problem(x0, 1, guess)[1].hessian == "gauss-newton"

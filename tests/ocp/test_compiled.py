@@ -64,11 +64,51 @@ def test_step_jacobians_and_hessians_match_the_array_path(cfg, tfc_aero, number)
     H = fd_hessian_of_jacobian(lambda A, B, _k: dyn.rk4_step(A, B, dt, jacobian=True)[1:], X, U,
                                np.arange(X.shape[0]), FD_REL_STEP_JAC)
     n = dyn.n
-    for got, want in zip(fast.hessians(X, U, FD_REL_STEP_JAC),
+    differenced = CompiledStep.for_model(dyn, dt, exact_second=False)
+    for got, want in zip(differenced.hessians(X, U, FD_REL_STEP_JAC),
                          (H[..., :n, :n], H[..., :n, n:], H[..., n:, n:]), strict=True):
         np.testing.assert_allclose(got, want, rtol=0.0, atol=1e-9 * np.abs(H).max())
     x, u = X[5], U[5]
     np.testing.assert_allclose(fast.point(x, u), ref[5], rtol=1e-12, atol=1e-15)
+
+
+def test_the_exact_second_partials_of_the_zero_moment_step_are_the_differences(cfg, tfc_aero):
+    """Exact d²x⁺/dz² (kernels.second_order) against central differences of the exact Jacobians, and symmetric.
+
+    Measured: 4e-10 of each component's largest entry (the differences' own error); the
+    full-state model keeps the differences.
+    """
+    ocp = build_ocp(2, cfg, tfc_aero)
+    dyn, dt, n = ocp.dynamics, ocp.dt, ocp.dynamics.n
+    exact, differenced = (CompiledStep.for_model(dyn, dt, exact_second=e) for e in (True, False))
+    rng = np.random.default_rng(21)
+    X, U = _states(cfg, ocp, rng, 80), _controls(2, rng, 80)
+    for got, want in zip(exact.hessians(X, U, FD_REL_STEP_JAC), differenced.hessians(X, U, FD_REL_STEP_JAC),
+                         strict=True):  # Fxx, Fxu, Fuu
+        for p in range(n):
+            np.testing.assert_allclose(got[:, p], want[:, p], rtol=0.0, atol=2e-9 * np.abs(want[:, p]).max())
+    fxx = exact.hessians(X, U, FD_REL_STEP_JAC)[0]
+    np.testing.assert_array_equal(fxx, np.swapaxes(fxx, 2, 3))
+    assert np.all(fxx[:, :, 0, :] == 0.0)  # nothing depends on the downrange x
+    full = build_ocp(1, cfg, tfc_aero).dynamics
+    assert not CompiledStep.for_model(full, dt, exact_second=True).exact_second
+
+
+def test_freestream_second_partials_are_the_differences_of_the_first(cfg):
+    """freestream_second_k's δ_zz, φ_zz, M_zz, M_zv against central differences of freestream_derivs_k's partials."""
+    from hvtfc.kernels.atmosphere import atmosphere_params, freestream_derivs_k, freestream_second_k
+    from hvtfc.physics import atmosphere_from_config
+
+    params = atmosphere_params(atmosphere_from_config(cfg))
+    for z in (20_000.0, 52_000.0, 75_000.0, 110_000.0, 160_000.0):  # inside layers 1, 2, 3, 4 (not at a base)
+        v, h = 6_000.0, 1.0
+        res = freestream_second_k(params, z, v)
+        up, dn = freestream_derivs_k(params, z + h, v), freestream_derivs_k(params, z - h, v)
+        assert res[0]
+        for got, i in ((res[8], 4), (res[9], 5), (res[10], 6)):  # δ_zz, φ_zz, M_zz from δ_z, φ_z, M_z
+            assert got == pytest.approx((up[i] - dn[i]) / (2 * h), rel=1e-8, abs=1e-20)  # measured 1e-9
+        vu, vd = freestream_derivs_k(params, z, v + h), freestream_derivs_k(params, z, v - h)
+        assert res[11] == pytest.approx((vu[6] - vd[6]) / (2 * h), rel=1e-10)  # measured 5e-13
 
 
 def test_a_batch_the_kernels_cannot_finish_is_the_array_paths(cfg, strict_aero):
