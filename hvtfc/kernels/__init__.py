@@ -9,7 +9,12 @@ package explicitly instead:
 - :mod:`~hvtfc.kernels.gasdynamics`: one oblique shock or Prandtl-Meyer turn;
 - :mod:`~hvtfc.kernels.panel`: the panel method and trim at one condition;
 - :mod:`~hvtfc.kernels.tfc`: Legendre rows and the ξ contraction at one point;
-- :mod:`~hvtfc.kernels.dynamics`: point-mass rates and one RK4 step.
+- :mod:`~hvtfc.kernels.tfc_aero`: the Mach TFC aero model at one condition, with its partials;
+- :mod:`~hvtfc.kernels.lookup`: lookup-table interpolation at one point;
+- :mod:`~hvtfc.kernels.dynamics`: point-mass rates and one RK4 step;
+- :mod:`~hvtfc.kernels.second_order`: exact second partials of the zero-moment RK4 step;
+- :mod:`~hvtfc.kernels.trajectory`, :mod:`~hvtfc.kernels.ocp`, :mod:`~hvtfc.kernels.riccati`:
+  whole trajectories, the solver's rollouts and batches, and its backward recursion.
 
 Each kernel gives its array path's numbers (held to it by
 ``tests/kernels/test_kernels.py``). A kernel never decides an unusual case:

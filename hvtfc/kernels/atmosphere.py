@@ -101,7 +101,7 @@ def freestream_second_k(params, z, v):
     """:func:`freestream_derivs_k` with the second partials: (ok, δ, φ, M, δ_z, φ_z, M_z, M_v, δ_zz, φ_zz, M_zz,
     M_zv) at altitude z [ft] and speed v [ft/s] (per ft and ft/s; M_vv is 0).
 
-    With h the geopotential altitude, h_z = (R/(R + z))² and h_zz = −2 R²/(R + z)³ (per km per ft):
+    With h the geopotential altitude, h_z = (R/(R + z))² [km/ft] and h_zz = −2 R²/(R + z)³ [km/ft²]:
     φ_zz = λ/T_SL h_zz, δ_zz = −g₀M/(R T_SL) (δ_z h_z/φ − δ φ_z h_z/φ² + δ h_zz/φ), and from
     M = v/(a_SL √φ): M_zz = −(M_z φ_z + M φ_zz)/(2φ) + M φ_z²/(2φ²), M_zv = −M_v φ_z/(2φ).
     Inside a layer; at a layer base the lapse rate of the layer above is used.

@@ -241,8 +241,8 @@ def tfc_rk4_k(pack, full_state, m, iyy, g, x, u, dt):
 def tfc_rk4_into(pack, W, wk, full_state, m, iyy, g, x, u, dt, xn, big_fx, big_fu):
     """:func:`tfc_rk4_k` into ``xn``, ``big_fx``, ``big_fu``; returns ok.
 
-    ``W``: :func:`~hvtfc.kernels.tfc_aero.work`; ``wk``: :func:`rk4_work`. The outputs are
-    partly written when not ok.
+    ``W``: :func:`~hvtfc.kernels.tfc_aero.work`; ``wk``: :func:`rk4_work`. When not ok the
+    outputs are left untouched.
     """
     n = x.size
     f, fx, fu, kx2, ku2, xs, inc, incx, incu = wk

@@ -13,7 +13,8 @@ Inputs: ``axes`` of :func:`point_axes` (a ``(d, 5)`` float array: lower end,
 2/width, lowest and highest accepted value, N), ``xi_t`` the ``(∏N,
 n_outputs)`` matrix of ξ (first input slowest), the point as a float array.
 The compiled loops call :func:`fit_eval`, the same arithmetic on a fit and
-a work area given as offsets into flat arrays (no views, no allocation).
+a work area given as offsets into flat arrays (no allocation; only those
+arrays cross calls).
 """
 
 from __future__ import annotations
@@ -307,9 +308,11 @@ def point_pack(axes: np.ndarray, xi_t: np.ndarray, strict: bool, order: int = 1)
         order: 0, 1 (also the gradient) or 2 (also the Hessian).
 
     Layout: a header (d, n_outputs, order, strict, then the offsets of axes, ξ and the work
-    area of :func:`fit_eval`), then those blocks. :func:`pack_views` gives the input and output
+    area of :func:`fit_eval`), then those blocks. Raises ValueError for an order other than 0, 1, 2. :func:`pack_views` gives the input and output
     blocks as arrays; one array crosses from Python into compiled code far faster than eleven.
     """
+    if order not in (0, 1, 2):
+        raise ValueError(f"order must be 0, 1 or 2, got {order!r}")
     axes = np.ascontiguousarray(axes, dtype=np.float64)
     xi_t = np.ascontiguousarray(xi_t, dtype=np.float64)
     d, n_out = axes.shape[0], xi_t.shape[1]

@@ -15,9 +15,9 @@ smooth positions in the trimmed fit, smooth-temperature flag, strict flags
 of the three fits, stored as floats), T_SL, the atmosphere of
 :func:`~hvtfc.kernels.atmosphere.atmosphere_params`, then the three fits
 as offsets and data. The kernels read it by offset and compute in a work
-area of :func:`work`, never through views or small arrays: in compiled
-code, passing a dozen arrays from call to call costs more than a trimmed
-evaluation's arithmetic. Each kernel has two forms: ``*_k(pack, ...)``, the
+area of :func:`work`, passing only these two arrays from call to call: in
+compiled code, passing a dozen views or small arrays costs more than a
+trimmed evaluation's arithmetic. Each kernel has two forms: ``*_k(pack, ...)``, the
 entry from Python (it allocates its work area), and ``*_w(pack, W, ...)``,
 what compiled loops call with one work area for all their points. Every
 kernel returns ``ok`` first: False where the point is outside the
@@ -56,8 +56,11 @@ def make_pack(atm_params, fits, ints, t_sl: float) -> np.ndarray:
     per fit (d, n_outputs, offset of its axes, offset of its ξ, offset of its area in the
     work array), then the fits' axes and ξ.
     """
-    head = [*np.asarray(ints, dtype=np.float64).reshape(_N_INTS), float(t_sl),
-            *np.asarray(atm_params, dtype=np.float64), 0.0]
+    atm_params = np.asarray(atm_params, dtype=np.float64).reshape(-1)
+    if len(fits) != 3 or atm_params.size != 6:
+        raise ValueError(f"make_pack takes 3 fits and 6 atmosphere parameters, got {len(fits)} and "
+                         f"{atm_params.size}")
+    head = [*np.asarray(ints, dtype=np.float64).reshape(_N_INTS), float(t_sl), *atm_params, 0.0]
     body, at, w_at, descr = [], _HEADER, _OUT, []
     for axes, xi_t in fits:
         axes = np.asarray(axes, dtype=np.float64)
@@ -273,7 +276,7 @@ def trimmed_forces_second_w(pack, W, z, v, alpha, out):
     for row in range(2):
         i = int(pack[6 + row])
         c, cm, ca = W[o + i], W[og + i * d], W[og + i * d + 1]
-        cmm, cma, caa = W[oh + i * d * d], W[oh + i * d * d + 1], W[oh + i * d * d + 3]
+        cmm, cma, caa = W[oh + i * d * d], W[oh + i * d * d + 1], W[oh + i * d * d + d + 1]  # (M, α) of d inputs
         out[row, 0] = delta * c
         out[row, 1] = dz * c + delta * cm * mz
         out[row, 2] = delta * cm * mv

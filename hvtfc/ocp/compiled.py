@@ -49,6 +49,10 @@ class CompiledStep:
         dt: the step [s].
         exact_second: :meth:`hessians` of the zero-moment model exact
             (:mod:`hvtfc.kernels.second_order`) instead of differenced.
+
+    Attributes:
+        exact_second: whether :meth:`hessians` is exact (False for the full-state model,
+            whatever was asked).
     """
 
     def __init__(self, dyn: Dynamics, dt: float, exact_second: bool = True) -> None:
@@ -149,16 +153,20 @@ class CompiledStep:
             self._rolled = (Xn[:-1].copy(), Un.copy(), Xn[1:].copy())
         return done
 
-    def inside(self, X: np.ndarray, U: np.ndarray) -> bool:
+    def inside(self, X: np.ndarray, U: np.ndarray) -> bool | None:
         """Whether every node of ``X`` ``(K + 1, n)`` with ``U`` ``(K, 1)`` is inside the model's limits.
 
         The compiled twin of :meth:`Dynamics.violations <hvtfc.dynamics.Dynamics.violations>`
         over the nodes (the last state with the last control), by
-        :meth:`~hvtfc.dynamics.Dynamics.inside_one`'s arithmetic at each.
+        :meth:`~hvtfc.dynamics.Dynamics.inside_one`'s arithmetic at each; None (the caller
+        asks the array path) only when the kernels run as Python and meet a float error.
         """
         X = np.ascontiguousarray(X[:, : self.dyn.n], dtype=np.float64)
         U = np.ascontiguousarray(U, dtype=np.float64).reshape(-1, 1)
-        return bool(inside_limits_k(self._lims, self._atm, self.full, X, U))
+        try:
+            return bool(inside_limits_k(self._lims, self._atm, self.full, X, U))
+        except FLOAT_ERRORS:
+            return None
 
 
 def trimmed_t_max(aero, z, v, alpha) -> tuple[np.ndarray, np.ndarray] | None:

@@ -267,9 +267,9 @@ class OCPPlanner:
         (:attr:`fallbacks`, which :meth:`problem` reads).
         """
         c = self.cfg.closed_loop
-        self.fallbacks += 1
         if c.fallback_hessian == "none":
             return None
+        self.fallbacks += 1
         hessian = options.hessian if c.fallback_hessian == "problem" else c.fallback_hessian
         return (dataclasses.replace(options, hessian=hessian, max_iter=c.fallback_max_iter),
                 float(c.fallback_barrier))

@@ -132,8 +132,8 @@ def in_domain_check(dyn: Dynamics, fast: CompiledStep | None = None):
             the array path (:meth:`~hvtfc.dynamics.Dynamics.violations`).
     """
     def check(X, U):
-        if fast is not None:
-            return fast.inside(X, U)
+        if fast is not None and (inside := fast.inside(X, U)) is not None:
+            return inside
         X = X[:, :dyn.n]
         bad, _ = dyn.violations(X[:-1], U)
         bad_last, _ = dyn.violations(X[-1:], U[-1:])

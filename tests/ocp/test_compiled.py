@@ -1,7 +1,8 @@
 """The compiled discrete dynamics and forward pass (hvtfc.ocp.compiled) against the array path.
 
-Every form the solver uses (batch step, exact Jacobians, differenced second
-partials, one state, the line search's feedback rollout) is held to the
+Every form the solver uses (batch step, exact Jacobians, second partials,
+exact and differenced, one state, the line search's feedback rollout, the
+domain check, OCP 3's T_max) is held to the
 numpy path (:meth:`hvtfc.dynamics.Dynamics.rk4_step` and
 :func:`hvtfc.ocp.problem.fd_stage_jacobian`) at random states across the
 trimmed domain; then DPIP on OCP 1-3 is run both ways with the same options and
@@ -163,7 +164,7 @@ def test_the_feedback_rollout_is_the_node_by_node_loop(cfg, tfc_aero, number):
     assert fast.rollout(X, U, ku, Ku, 0.5, Xn, Un) == 7
 
 
-def test_a_completed_rollout_answers_the_next_state_step_bit_for_bit(cfg, tfc_aero):
+def test_a_completed_rollout_answers_the_next_state_step_bit_for_bit(cfg, tfc_aero, monkeypatch):
     """After a rollout of every node, step(Xn[:-1], Un) is Xn[1:] exactly, the batch kernel's own numbers."""
     ocp = build_ocp(2, cfg, tfc_aero)
     pb, K = ocp.problem, ocp.problem.N - 1
@@ -179,13 +180,20 @@ def test_a_completed_rollout_answers_the_next_state_step_bit_for_bit(cfg, tfc_ae
     assert fast.rollout(X, U, ku, Ku, 0.5, Xn, Un) == K
     fresh = CompiledStep.for_model(ocp.dynamics, ocp.dt)  # no rollout remembered: it steps
     want = fresh.step(Xn[:-1], Un)
+    from hvtfc.ocp import compiled
+
+    stepped = []
+    batch = compiled.rk4_batch_k
+    monkeypatch.setattr(compiled, "rk4_batch_k", lambda *a: stepped.append(1) or batch(*a))
     got = fast.step(Xn[:-1], Un)
+    assert not stepped  # answered from the rollout
     assert np.array_equal(got, Xn[1:]) and np.array_equal(got, want)
     got[0, 0] += 1.0  # the answer is a copy
     assert np.array_equal(fast.step(Xn[:-1], Un), want)
     Um = Un.copy()
     Um[3, 0] += 1e-9  # another batch is stepped, not answered from the rollout
     np.testing.assert_array_equal(fast.step(Xn[:-1], Um), fresh.step(Xn[:-1], Um))
+    assert len(stepped) == 2
     assert not np.array_equal(fast.step(Xn[:-1], Um)[3], Xn[4])
 
 
