@@ -166,6 +166,18 @@ def _failed(W, mach):
 
 
 @njit
+def _t_max_row(pack, W, o_val, o_grad, d, ints_at, phi, dphidz, dmdz, dmdv):
+    """T_max [R] into ``W[3]`` and its partials over (z, v, α) into ``W[16:19]``: T_SL φ(z) times the
+    temperature ratio of the fit whose values are at ``W[o_val]`` and gradients (over M, α) at ``W[o_grad]``."""
+    tr, it = _t_ratio(W, o_val, ints_at, pack, pack[12] != 0.0)
+    ts, g = pack[_N_INTS], o_grad + it * d
+    W[3] = phi * ts * tr
+    W[16] = ts * (dphidz * tr + phi * W[g] * dmdz)
+    W[17] = ts * phi * W[g] * dmdv
+    W[18] = ts * phi * W[g + 1]
+
+
+@njit
 def full_jac_k(pack, z, v, alpha, elevon):
     """(ok, values (lift, drag, moment, T_max), jac ``(4, 4)`` over (z, v, α, δe), Mach) of :func:`full_jac_w`."""
     W = work(pack)
@@ -199,12 +211,7 @@ def full_jac_w(pack, W, z, v, alpha, elevon):
         W[5 + 4 * r] = delta * W[g] * dmdv
         W[6 + 4 * r] = delta * W[g + 1]
         W[7 + 4 * r] = delta * W[g + 2]
-    tr, it = _t_ratio(W, ot, 3, pack, pack[12] != 0.0)
-    ts, g = pack[_N_INTS], gt + it * dt
-    W[3] = phi * ts * tr
-    W[16] = ts * (dphidz * tr + phi * W[g] * dmdz)
-    W[17] = ts * phi * W[g] * dmdv
-    W[18] = ts * phi * W[g + 1]
+    _t_max_row(pack, W, ot, gt, dt, 3, phi, dphidz, dmdz, dmdv)
     W[19] = 0.0
     return True, mach
 
@@ -242,12 +249,7 @@ def trimmed_jac_w(pack, W, z, v, alpha):
     g = gr + ie * d
     W[2] = W[o + ie]
     W[12], W[13], W[14] = W[g] * dmdz, W[g] * dmdv, W[g + 1]
-    tr, it = _t_ratio(W, o, 9, pack, pack[12] != 0.0)
-    ts, g = pack[_N_INTS], gr + it * d
-    W[3] = phi * ts * tr
-    W[16] = ts * (dphidz * tr + phi * W[g] * dmdz)
-    W[17] = ts * phi * W[g] * dmdv
-    W[18] = ts * phi * W[g + 1]
+    _t_max_row(pack, W, o, gr, d, 9, phi, dphidz, dmdz, dmdv)
     for row in range(4):
         W[7 + 4 * row] = 0.0
     return True, mach
