@@ -255,6 +255,7 @@ class ClosedLoopCfg:
     warm_barrier: float = bounded(0.0, 1e3)  # smallest barrier a warm re-plan starts from
     replan_max_iter: int = bounded(1, 100_000)  # DPIP iteration limit of one re-plan
     replan_kkt_tol: float = bounded(1e-14, 1.0)  # KKT tolerance of a re-plan (the next one corrects)
+    replan_linesearch_failures: int = bounded(1, 1000)  # consecutive failed line searches that end a re-plan's attempt
     replan_hessian: str = bounded(choices=("full", "gauss-newton", "problem"))  # "problem": the OCP's own
     full_hessian_stages: int = bounded(0, 100_000)  # re-plans with at most this many stages left: full Hessian
     full_hessian_after: int = bounded(0, 100_000)  # after this many fallbacks a flight's re-plans start full (0: never)

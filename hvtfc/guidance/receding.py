@@ -121,9 +121,10 @@ def _fly_intervals(plant, planner, fl: Flight, plan: Plan, first: int,
 def _attempts(planner, x, j: int, guess: Plan, barrier_floor: float):
     """The re-plan's solves: the planner's settings, then (not converged) its fallback's.
 
-    A first attempt that only ran out of iterations hands its last iterate (controls, duals,
-    barrier) to the fallback's settings, which continue from there (cheap where the first was
-    crawling close to the solution). Failing that, or after any other failure, the fallback
+    A first attempt that only ran out of iterations, still moving (its last line search found a
+    step), hands its last iterate (controls, duals, barrier) to the fallback's settings, which
+    continue from there (cheap where the first was crawling close to the solution; from a
+    stalled iterate they would only stall again). Failing that, or after any other failure, the fallback
     starts again from ``guess`` with its barrier floor (far from the solution a larger barrier
     lets the iterate move off the constraints). If that fails too and the planner has a
     ``cold_start()``, the problem is solved once more from its own cold start.
@@ -135,7 +136,8 @@ def _attempts(planner, x, j: int, guess: Plan, barrier_floor: float):
     if second is None:
         return res, iterations, fallback
     fallback = True
-    if res.stop_reason == STOP_ITER and np.all(np.isfinite(res.U)):
+    stalled = len(res.history.step) > 0 and res.history.step[-1] == 0.0  # its last line search failed
+    if res.stop_reason == STOP_ITER and not stalled and np.all(np.isfinite(res.U)):
         res = warm_solve(problem, second[0], Plan.from_result(res, start=j), barrier_floor)
         iterations += int(res.iterations)
     if not res.converged:

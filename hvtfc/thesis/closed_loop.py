@@ -236,8 +236,10 @@ class OCPPlanner:
                                            c.terminal_scale_fps, self.n)
             problem = dataclasses.replace(problem, terminal_cost=lf, terminal_cost_grad=lg,
                                           terminal_cost_hess=lh)
-        self._cold = (ocp.u0, dataclasses.replace(ocp.options, kkt_tol=c.replan_kkt_tol))
-        opts = dataclasses.replace(ocp.options, max_iter=c.replan_max_iter, kkt_tol=c.replan_kkt_tol)
+        lsf = c.replan_linesearch_failures
+        self._cold = (ocp.u0, dataclasses.replace(ocp.options, kkt_tol=c.replan_kkt_tol, max_linesearch_failures=lsf))
+        opts = dataclasses.replace(ocp.options, max_iter=c.replan_max_iter, kkt_tol=c.replan_kkt_tol,
+                                   max_linesearch_failures=lsf)
         if c.replan_hessian != "problem":
             opts = dataclasses.replace(opts, hessian=c.replan_hessian)
         if (len(self.times) - 1 - start <= c.full_hessian_stages  # the end: a large residual, few stages

@@ -46,11 +46,11 @@ def _plan(start: int, u: float, n_nodes: int = 5) -> Plan:
     return Plan(start, np.zeros((k + 1, 1)), np.full((k, 1), u), np.ones((k, 1)), np.ones((k, 1)), 1e-6)
 
 
-def _stub(converges, failure: str = "iteration limit"):
+def _stub(converges, failure: str = "iteration limit", last_step: float = 0.5):
     """A solver whose re-plan at node j (attempt a) converges iff ``converges(j, a)``; its control is 10 + j.
 
-    A failed attempt stops with ``failure``; each call records (node, attempt, barrier floor, the
-    warm start's first control).
+    A failed attempt stops with ``failure`` after a last line search of step ``last_step`` (0: it
+    failed); each call records (node, attempt, barrier floor, the warm start's first control).
     """
     calls = []
 
@@ -60,7 +60,8 @@ def _stub(converges, failure: str = "iteration limit"):
         p = _plan(j, 10.0 + j)
         ok = converges(j, attempt)
         return SimpleNamespace(X=p.X, U=p.U, s=p.s, y=p.y, mu=p.mu, converged=ok, iterations=3,
-                               stop_reason="converged" if ok else failure)
+                               stop_reason="converged" if ok else failure,
+                               history=SimpleNamespace(step=np.array([1.0, last_step])))
 
     return solve, calls
 
@@ -89,6 +90,17 @@ def test_a_first_attempt_out_of_iterations_is_continued_by_the_fallback(monkeypa
     assert calls == [(0, "first", 0.0, 0.0), (0, "fallback", 0.0, 10.0),
                      (2, "first", 0.0, 10.0), (2, "fallback", 0.0, 12.0)]
     np.testing.assert_array_equal(fl.controls[:, 0], [10.0, 10.0, 12.0, 12.0])
+
+
+def test_a_stalled_first_attempt_is_not_continued(monkeypatch):
+    # out of iterations but its last line search failed (step 0): continuing would stall again, so
+    # the fallback restarts from the shifted previous plan with its own barrier floor
+    solve, calls = _stub(lambda j, a: a == "fallback", last_step=0.0)
+    monkeypatch.setattr(receding, "warm_solve", solve)
+    fl = fly_closed_loop(_Planner(with_fallback=True), _Integrator(), np.array([0.0]), _plan(0, 0.0), 2)
+    assert fl.replan_ok == [True, True] and fl.iterations == [6, 6]
+    assert calls == [(0, "first", 0.0, 0.0), (0, "fallback", 1e-3, 0.0),
+                     (2, "first", 0.0, 10.0), (2, "fallback", 1e-3, 10.0)]
 
 
 def test_a_first_attempt_that_failed_otherwise_restarts_from_the_guess(monkeypatch):
