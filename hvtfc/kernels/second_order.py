@@ -37,6 +37,16 @@ _PAIRS = ((1, 1), (1, 4), (1, 3), (4, 4), (4, 3), (3, 3))
 
 
 @njit
+def _less_force_hessian(M, A, row, m):
+    """``M −= ∂²F/∂w² / m`` for force ``row`` of ``A`` (0 lift, 1 drag), its six (z, v, α) entries placed at w."""
+    for k in range(6):
+        a, b = _PAIRS[k]
+        M[a, b] -= A[row, 4 + k] / m
+        if a != b:
+            M[b, a] -= A[row, 4 + k] / m
+
+
+@njit
 def zero_moment_second_w(pack, W, A, da, dda, m, g, y, u, f, J, H):
     """The rates ``f`` ``(5,)``, their partials ``J`` ``(5, 6)`` and second partials ``H`` ``(5, 6, 6)``
     over ``w = (x, z, θ, α, v, Q)`` at state ``y`` and pitch rate ``u``; returns ok.
@@ -71,11 +81,7 @@ def zero_moment_second_w(pack, W, A, da, dda, m, g, y, u, f, J, H):
     dda[2, 2], dda[3, 3], dda[2, 3], dda[3, 2] = -g * c, -g * c, g * c, g * c
     for k in range(3):
         da[_AERO_W[k]] -= A[0, 1 + k] / m
-    for k in range(6):
-        a, b = _PAIRS[k]
-        dda[a, b] -= A[0, 4 + k] / m
-        if a != b:
-            dda[b, a] -= A[0, 4 + k] / m
+    _less_force_hessian(dda, A, 0, m)
     for a in range(6):
         J[3, a] = da[a] / v
         for b in range(6):
@@ -94,11 +100,7 @@ def zero_moment_second_w(pack, W, A, da, dda, m, g, y, u, f, J, H):
     for k in range(3):
         J[4, _AERO_W[k]] -= A[1, 1 + k] / m
     H[4, 2, 2], H[4, 3, 3], H[4, 2, 3], H[4, 3, 2] = g * s, g * s, -g * s, -g * s
-    for k in range(6):
-        a, b = _PAIRS[k]
-        H[4, a, b] -= A[1, 4 + k] / m
-        if a != b:
-            H[4, b, a] -= A[1, 4 + k] / m
+    _less_force_hessian(H[4], A, 1, m)
     return True
 
 

@@ -81,8 +81,11 @@ def atmosphere_of(pack):
 
 @njit
 def work(pack):
-    """A work area for the ``*_w`` kernels of ``pack``: allocate once per compiled loop, reuse per point."""
-    return np.zeros(int(pack[_N_INTS + 7]))
+    """A work area for the ``*_w`` kernels of ``pack``: allocate once per compiled loop, reuse per point.
+
+    Not initialised: every kernel writes what it reads.
+    """
+    return np.empty(int(pack[_N_INTS + 7]))
 
 
 @njit

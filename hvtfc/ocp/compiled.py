@@ -64,7 +64,6 @@ class CompiledStep:
                       float(dyn.iyy) if self.full else 0.0, float(dyn.g), self.dt)
         self._atm = atmosphere_params(dyn.aero.atmosphere)
         self._lims = limits_array(dyn.limits, self.full)
-        self._rolled: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
 
     @classmethod
     def for_model(cls, dyn: Dynamics, dt: float, exact_second: bool = True) -> CompiledStep | None:
@@ -82,9 +81,6 @@ class CompiledStep:
     def step(self, X: np.ndarray, U: np.ndarray) -> np.ndarray:
         """``x⁺`` ``(R, n)`` at rows ``X`` ``(R, n)`` [state units], ``U`` ``(R, 1)`` [control unit]."""
         X, U = _rows(X, U)
-        rolled = self._rolled
-        if rolled is not None and np.array_equal(rolled[0], X) and np.array_equal(rolled[1], U):
-            return rolled[2].copy()
         Xn = np.empty_like(X)
         if _run(rk4_batch_k, *self._args, X, U, Xn):
             return Xn
@@ -132,9 +128,8 @@ class CompiledStep:
         Fills ``Xn`` ``(K + 1, n)`` and ``Un`` ``(K, 1)`` for the nodes it
         completes and returns their count (0 when the kernels run as Python
         and meet a float error: the caller's loop then does every node).
-        A rollout that completes every node is remembered: :meth:`step` of
-        ``(Xn[:-1], Un)`` (the trial's next-state constraints) answers
-        ``Xn[1:]``, the same kernel's numbers, without stepping again.
+        The nodes of a completed rollout are :meth:`step`'s own numbers
+        (the same kernel arithmetic): ``step(Xn[:-1], Un) == Xn[1:]`` to the bit.
 
         Args:
             X: current states ``(K + 1, n)``.
@@ -146,12 +141,9 @@ class CompiledStep:
             Un: trial controls ``(K, 1)``, written.
         """
         try:
-            done = int(feedback_rollout_k(*self._args, X, U, ku, Ku, float(step), Xn, Un))
+            return int(feedback_rollout_k(*self._args, X, U, ku, Ku, float(step), Xn, Un))
         except FLOAT_ERRORS:
             return 0
-        if done == U.shape[0]:
-            self._rolled = (Xn[:-1].copy(), Un.copy(), Xn[1:].copy())
-        return done
 
     def inside(self, X: np.ndarray, U: np.ndarray) -> bool | None:
         """Whether every node of ``X`` ``(K + 1, n)`` with ``U`` ``(K, 1)`` is inside the model's limits.

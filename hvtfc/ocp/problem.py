@@ -557,17 +557,12 @@ def stack_constraints(
 class LastBatchMemo:
     """Remembers the last batched call of one stage function ``fn(X, U)`` and answers it again.
 
-    One DPIP iteration asks for the discrete dynamics (or their Jacobians) at
-    the same nodes several times: once for the dynamics, once more for every
-    constraint imposed on the next state. Wrapping such a function in a memo
-    computes each batch once. The memo:
-
-    - keys on the inputs' values (``X`` and ``U`` are copied and compared
-      with ``np.array_equal``), never on object identity;
-    - keeps only the last batch (so memory stays that of one call);
-    - leaves single-row calls (rollouts, one state at a time) alone;
-    - returns copies, so a caller that writes into a result cannot change
-      what the memo answers next.
+    One DPIP iteration asks for the discrete dynamics (or their Jacobians) at the
+    same nodes several times: once for the dynamics, once more for every constraint
+    on the next state; the memo computes each batch once (or is told it,
+    :meth:`remember`). It keys on the inputs' values (copied, compared with
+    ``np.array_equal``), keeps only the last batch, leaves single-row calls alone
+    and returns copies (a caller writing into a result cannot change the next answer).
 
     Attributes:
         fn: the wrapped function ``fn(X, U) -> array or tuple of arrays``.
@@ -592,6 +587,11 @@ class LastBatchMemo:
             self.hits += 1
         out = last[2]
         return tuple(a.copy() for a in out) if isinstance(out, tuple) else out.copy()
+
+    def remember(self, X: ArrayLike, U: ArrayLike, out: Array) -> None:
+        """Take ``out`` ``(R, n)``, ``fn``'s own numbers computed elsewhere, as the answer at states ``X`` ``(R, n)``,
+        controls ``U`` ``(R, m)``."""
+        self._last = (np.array(X, dtype=float), np.array(U, dtype=float), np.array(out, dtype=float))
 
     def clear(self) -> None:
         """Forget the remembered batch."""

@@ -165,7 +165,8 @@ def test_the_feedback_rollout_is_the_node_by_node_loop(cfg, tfc_aero, number):
 
 
 def test_a_completed_rollout_answers_the_next_state_step_bit_for_bit(cfg, tfc_aero, monkeypatch):
-    """After a rollout of every node, step(Xn[:-1], Un) is Xn[1:] exactly, the batch kernel's own numbers."""
+    """After the problem's rollout of every node, its dynamics at (Xn[:-1], Un) is Xn[1:] exactly (the
+    batch kernel's own numbers), answered without stepping again."""
     ocp = build_ocp(2, cfg, tfc_aero)
     pb, K = ocp.problem, ocp.problem.N - 1
     rng = np.random.default_rng(11)
@@ -175,26 +176,26 @@ def test_a_completed_rollout_answers_the_next_state_step_bit_for_bit(cfg, tfc_ae
     for k in range(K):
         X[k + 1] = ocp.dynamics.rk4_step(X[k], U[k], ocp.dt)
     ku, Ku = rng.normal(0.0, 1e-3, (K, 1)), rng.normal(0.0, 1e-7, (K, 1, pb.n))
-    fast = CompiledStep.for_model(ocp.dynamics, ocp.dt)
     Xn, Un = np.empty_like(X), np.empty_like(U)
-    assert fast.rollout(X, U, ku, Ku, 0.5, Xn, Un) == K
-    fresh = CompiledStep.for_model(ocp.dynamics, ocp.dt)  # no rollout remembered: it steps
+    assert pb.feedback_rollout(X, U, ku, Ku, 0.5, Xn, Un) == K
+    fresh = CompiledStep.for_model(ocp.dynamics, ocp.dt)  # no memo: it steps
     want = fresh.step(Xn[:-1], Un)
     from hvtfc.ocp import compiled
 
     stepped = []
     batch = compiled.rk4_batch_k
     monkeypatch.setattr(compiled, "rk4_batch_k", lambda *a: stepped.append(1) or batch(*a))
-    got = fast.step(Xn[:-1], Un)
+    nodes = np.arange(K)
+    got = pb.dynamics(Xn[:-1], Un, nodes)
     assert not stepped  # answered from the rollout
     assert np.array_equal(got, Xn[1:]) and np.array_equal(got, want)
     got[0, 0] += 1.0  # the answer is a copy
-    assert np.array_equal(fast.step(Xn[:-1], Un), want)
+    assert np.array_equal(pb.dynamics(Xn[:-1], Un, nodes), want)
     Um = Un.copy()
     Um[3, 0] += 1e-9  # another batch is stepped, not answered from the rollout
-    np.testing.assert_array_equal(fast.step(Xn[:-1], Um), fresh.step(Xn[:-1], Um))
+    np.testing.assert_array_equal(pb.dynamics(Xn[:-1], Um, nodes), fresh.step(Xn[:-1], Um))
     assert len(stepped) == 2
-    assert not np.array_equal(fast.step(Xn[:-1], Um)[3], Xn[4])
+    assert not np.array_equal(pb.dynamics(Xn[:-1], Um, nodes)[3], Xn[4])
 
 
 @pytest.mark.parametrize("number", [1, 2, 3])
