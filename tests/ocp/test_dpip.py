@@ -20,6 +20,7 @@ from hvtfc.ocp.dpip import (
     STATUS,
     Options,
     Problem,
+    WarmStart,
     control_box_constraint,
     next_state_constraint,
     rollout,
@@ -110,6 +111,41 @@ def test_lqr_matches_riccati():
         # DDP is exact on an LQ problem: one Newton step, then the KKT test.
         assert res.iterations == 1 and res.stop_rule == "kkt"
         assert res.kkt_error <= 1e-8
+
+
+def _lq_problem(x0, N=30):
+    Qm, Rm, Pf = np.diag([1.0, 0.1]), np.array([[0.05]]), np.diag([20.0, 5.0])
+    cost, grad, hess = quadratic_stage(Qm, Rm)
+    pb = Problem(
+        x0=np.asarray(x0, dtype=float), N=N, dynamics=di_dynamics, dynamics_jac=di_jac, dynamics_hess=di_hess,
+        stage_cost=cost, stage_cost_grad=grad, stage_cost_hess=hess,
+        terminal_cost=lambda x: 0.5 * x @ Pf @ x, terminal_cost_grad=lambda x: Pf @ x,
+        terminal_cost_hess=lambda x: Pf,
+    )
+    return pb, lqr_riccati(A_DI, B_DI, Qm, Rm, Pf, N - 1)
+
+
+def test_feedback_gains_are_the_riccati_gains_and_a_tracking_warm_start_is_optimal_at_once():
+    """Result.feedback of an LQ problem is minus the Riccati gain; from another x0, U + K (x - X)
+    is that start's own LQR solution, so the warm solve stops before its first step."""
+    pb, ((gains, P0)) = _lq_problem([1.0, -0.5])
+    res = solve(pb, np.zeros((pb.N - 1, 1)), Options())
+    assert res.converged and res.feedback.shape == (pb.N - 1, 1, 2)
+    np.testing.assert_allclose(res.feedback, -np.stack(gains), rtol=1e-12, atol=1e-14)  # measured 6e-16
+    x1 = np.array([0.7, 0.4])
+    pb1 = dataclasses.replace(pb, x0=x1)
+    x, U_ref = x1.copy(), np.empty((pb.N - 1, 1))
+    for k in range(pb.N - 1):
+        U_ref[k] = -gains[k] @ x
+        x = A_DI @ x + B_DI @ U_ref[k]
+    tracked = solve(pb1, None, Options(), warm=WarmStart(U=res.U, X=res.X, K=res.feedback))
+    assert tracked.converged and tracked.iterations == 0, tracked.message
+    np.testing.assert_allclose(tracked.U, U_ref, rtol=0, atol=1e-13)  # measured 2e-15
+    assert tracked.cost == pytest.approx(0.5 * x1 @ P0 @ x1, rel=1e-13)
+    open_loop = solve(pb1, None, Options(), warm=WarmStart(U=res.U))  # the controls alone are not
+    assert open_loop.iterations == 1
+    with pytest.raises(InputError, match=r"warm.X and warm.K must have shapes \(30, 2\) and \(29, 1, 2\)"):
+        solve(pb1, None, Options(), warm=WarmStart(U=res.U, X=res.X, K=res.feedback[:, :, :1]))
 
 
 def test_lqr_finite_differences_match_riccati():

@@ -33,7 +33,7 @@ from hvtfc.ocp.dpip.iterate import (
     ineq_violation,
     kkt_error,
 )
-from hvtfc.ocp.dpip.linesearch import Filter, LineSearch, line_search, merit
+from hvtfc.ocp.dpip.linesearch import Filter, LineSearch, line_search, merit, tracking_controls
 from hvtfc.ocp.dpip.options import Options
 from hvtfc.ocp.dpip.result import (
     STOP_CALLBACK,
@@ -108,9 +108,11 @@ def solve(
             raise InputError("U0 is None and no warm start is given")
         U0 = warm.U
     U = _initial_controls(problem, U0)
-    check_problem(problem, U)  # one-line errors for functions that return the wrong shapes
+    if opts.check_problem:
+        check_problem(problem, U)  # one-line errors for functions that return the wrong shapes
     ev = Evaluator(problem, opts, U.shape[1])
     if warm is not None:
+        U = _tracked(ev, U, warm)
         s0 = warm.s if s0 is None else s0
         y0 = warm.y if y0 is None else y0
     st = _start(ev, U, opts, s0, y0, warm)
@@ -136,7 +138,8 @@ class _State:
     ``al_stale`` set until the iterate moves after an update), ``filt`` the
     line-search filter, ``reg`` the regularisation, ``d``/``Q`` the
     derivatives and augmented stage terms at ``pt`` (``None`` once ``pt``
-    moved), ``kkt`` the last KKT error, and the stop reason, rule and message
+    moved), ``kkt`` the last KKT error, ``Ku`` the last backward pass's control
+    feedback gains, and the stop reason, rule and message
     once a stop is decided.
     """
 
@@ -156,6 +159,7 @@ class _State:
     d: Derivatives | None = None
     Q: Quad | None = None
     kkt: float = math.inf
+    Ku: Array | None = None  # the control feedback gains of the last backward pass
     al_stale: bool = False
     stop_reason: str | None = None
     stop_rule: str | None = None
@@ -181,6 +185,27 @@ def _initial_controls(problem: Problem, U0: ArrayLike) -> Array:
     if not np.all(np.isfinite(U)):
         raise InputError("U0 has non-finite entries")
     return U
+
+
+def _tracked(ev: Evaluator, U: Array, warm: WarmStart) -> Array:
+    """``U`` corrected by ``warm``'s feedback gains for the problem's ``x0`` (unchanged without them).
+
+    With ``warm.X`` ``(N, n)`` and ``warm.K`` ``(N-1, m, n)`` the controls are
+    ``U_k + K_k (x_k - X_k)`` along their own rollout from ``x0``
+    (:func:`~hvtfc.ocp.dpip.linesearch.tracking_controls`); where that rollout
+    is unusable the controls stay ``U``.
+    """
+    if warm.X is None or warm.K is None:
+        return U
+    N, n, (K, m) = ev.pb.N, ev.n, U.shape
+    X_ref, gains = np.asarray(warm.X, dtype=float), np.asarray(warm.K, dtype=float)
+    if X_ref.shape != (N, n) or gains.shape != (K, m, n):
+        raise InputError(f"warm.X and warm.K must have shapes ({N}, {n}) and ({K}, {m}, {n}), "
+                         f"got {X_ref.shape} and {gains.shape}")
+    if not (np.all(np.isfinite(X_ref)) and np.all(np.isfinite(gains))):
+        raise InputError("warm.X and warm.K must be finite")
+    tracked = tracking_controls(ev, X_ref, U, gains)
+    return U if tracked is None else tracked
 
 
 def _initial_trajectory(ev: Evaluator, U: Array) -> tuple[Array, Array, float]:
@@ -303,7 +328,7 @@ def _iteration(ev: Evaluator, st: _State, opts: Options) -> None:
     if gains is None:
         st.stop(STOP_NUMERICAL, f"Q_uu not positive definite up to reg_max={opts.reg_max:.3g}")
         return
-    reg_used = st.reg
+    reg_used, st.Ku = st.reg, gains.Ku
     ls = line_search(ev, st.pt, gains, st.filt, step_scale=_step_scale(st, opts), mu=st.mu,
                      infeasible=st.infeasible, tol=opts.kkt_tol,
                      max_backtracks=opts.max_backtracks, lam_h=st.lam_h, lam_f=st.lam_f,
@@ -522,4 +547,5 @@ def _result(st: _State, opts: Options, wall_time: float) -> Result:
                         ineq_violation=np.asarray(st.hist_rows, dtype=float) if st.hist_rows
                         else np.zeros((0, pt.c.shape[-1]))),
         penalty=float(st.rho_al),
+        feedback=None if st.Ku is None else np.array(st.Ku, dtype=float),
     )

@@ -20,7 +20,7 @@ from hvtfc.ocp.dpip.backward import Gains
 from hvtfc.ocp.dpip.evaluation import Evaluator, Reject
 from hvtfc.ocp.dpip.iterate import Point, al_terms
 
-__all__ = ["Filter", "LineSearch", "line_search", "merit", "trial"]
+__all__ = ["Filter", "LineSearch", "line_search", "merit", "tracking_controls", "trial"]
 
 Array = NDArray[np.float64]
 
@@ -79,7 +79,7 @@ def trial(ev: Evaluator, pt: Point, g: Gains, step: float, tau: float, infeasibl
         rho: augmented-Lagrangian penalty.
         dual_step: ``separate`` or ``joint`` dual step length.
     """
-    Xn, Un = _rollout(ev, pt, g, step)
+    Xn, Un = _rollout(ev, pt.X, pt.U, g.ku, g.Ku, step)
     dX = Xn[:-1] - pt.X[:-1]
     if pt.c.shape[1]:
         cn, sn, yn = _duals_and_slacks(ev, pt, g, step, tau, infeasible, Xn, Un, dX, dual_step)
@@ -97,16 +97,41 @@ def trial(ev: Evaluator, pt: Point, g: Gains, step: float, tau: float, infeasibl
     return Point(Xn, Un, sn, yn, cn, hn, hfn, J, al_terms(hn, hfn, lam_h, lam_f, rho))
 
 
-def _rollout(ev: Evaluator, pt: Point, g: Gains, step: float) -> tuple[Array, Array]:
-    """``u+ = u + step k + K (x+ - x)``, ``x+_{k+1} = f(x+_k, u+_k, k)``, domain-checked.
+def tracking_controls(ev: Evaluator, X_ref: Array, U: Array, K: Array) -> Array | None:
+    """The controls ``u_k = U_k + K_k (x_k - X_ref_k)`` flown from the problem's ``x0`` (None: unusable).
+
+    The warm start of a re-solve from a state off the previous solution's: its
+    controls corrected by its feedback gains ``K`` ``(N-1, m, n)`` for where the
+    rollout really is, so the trajectory stays near the previous one (the
+    open-loop controls drift away from it). None when that rollout leaves the
+    domain or turns non-finite.
+
+    Args:
+        ev: the :class:`~hvtfc.ocp.dpip.evaluation.Evaluator`.
+        X_ref: the previous solution's states ``(N, n)`` (its row 0 need not be ``x0``).
+        U: its controls ``(N-1, m)``.
+        K: its feedback gains ``(N-1, m, n)``.
+    """
+    X = np.array(X_ref, dtype=float)
+    x0 = np.asarray(ev.pb.x0, dtype=float)
+    ku = np.zeros_like(U)
+    ku[0] = K[0] @ (x0 - X[0])  # node 0's correction as a feed-forward: the rollout starts at X[0]
+    X[0] = x0
+    try:
+        return _rollout(ev, X, U, ku, K, 1.0)[1]
+    except Reject:
+        return None
+
+
+def _rollout(ev: Evaluator, X: Array, U: Array, ku: Array, Ku: Array, step: float) -> tuple[Array, Array]:
+    """``u+ = u + step k + K (x+ - x)``, ``x+_{k+1} = f(x+_k, u+_k, k)`` from ``X[0]``, domain-checked.
 
     The problem's ``feedback_rollout`` (a compiled loop) does the nodes it can
     first; this loop does the rest, one node at a time.
     """
-    Xn = np.empty_like(pt.X)
-    Un = np.empty_like(pt.U)
-    Xn[0] = pt.X[0]
-    X, U, ku, Ku = pt.X, pt.U, g.ku, g.Ku
+    Xn = np.empty_like(X)
+    Un = np.empty_like(U)
+    Xn[0] = X[0]
     fast = ev.pb.feedback_rollout
     start = 0 if fast is None else int(fast(X, U, ku, Ku, step, Xn, Un))
     try:

@@ -106,6 +106,13 @@ class Options:
         Relative steps of first differences and of differences of Jacobians
         (``None``: ``eps**(1/3)``, and ``eps**(1/3)`` from an analytic Jacobian
         or ``eps**(1/4)`` from a differenced one).
+    check_problem:
+        Check the problem's functions (shapes, finiteness at the initial
+        trajectory) before the first iteration, so a wrong one gets a one-line
+        error instead of a failure deep inside the solver. A caller that
+        re-solves a problem it has already checked many times (a
+        receding-horizon re-plan of a built-in OCP) may turn it off; the
+        numbers are the same.
     verbose:
         Print one line per iteration.
     callback:
@@ -144,6 +151,7 @@ class Options:
     finite_differences: bool = True
     fd_rel_step: float | None = None
     fd_rel_step_hess: float | None = None
+    check_problem: bool = True
     verbose: bool = False
     callback: Callable[[IterationInfo], Any] | None = None
 

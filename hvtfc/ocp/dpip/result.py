@@ -155,6 +155,11 @@ class Result:
         Final augmented-Lagrangian penalty ``rho_al`` (0 without equalities).
     history:
         :class:`History`.
+    feedback:
+        The control feedback gains ``K`` ``(N-1, m, n)`` of the last backward pass
+        (``None`` if none ran): ``u ≈ U + K (x - X)`` near the solution, the
+        policy a warm start from another state can follow
+        (:class:`~hvtfc.ocp.dpip.warm.WarmStart`'s ``X`` and ``K``).
 
     A re-solve can start where this one ended:
     ``solve(problem, None, options, warm=WarmStart.from_result(res))``, or
@@ -182,6 +187,7 @@ class Result:
     mu: float
     history: History = field(repr=False)
     penalty: float = 0.0
+    feedback: Array | None = field(default=None, repr=False)
 
     @property
     def x(self) -> Array:

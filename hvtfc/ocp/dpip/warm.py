@@ -50,6 +50,13 @@ class WarmStart:
     penalty:
         Initial augmented-Lagrangian penalty, or ``None`` for
         ``Options.initial_penalty``.
+    X, K:
+        The previous solution's states ``(N, n)`` and control feedback gains
+        ``(N-1, m, n)`` (its ``Result.feedback``), or ``None``. With both, the
+        solve starts from ``U_k + K_k (x_k - X_k)`` along that rollout from the
+        problem's ``x0``: from a state off the previous trajectory the start
+        follows it instead of drifting away under the open-loop ``U`` (if that
+        rollout leaves the domain, ``U`` itself).
     """
 
     U: Array
@@ -59,6 +66,8 @@ class WarmStart:
     terminal_multipliers: Array | None = None
     mu: float | None = None
     penalty: float | None = None
+    X: Array | None = None
+    K: Array | None = None
 
     @classmethod
     def from_result(cls, res: Result) -> WarmStart:
@@ -88,7 +97,8 @@ def shift(start: Result | WarmStart, k: int, *, pad: ArrayLike | None = None,
     constraints taken as active as at the end); the last ``k`` controls
     repeat the last control (held), or are ``pad`` (shape ``(m,)``) when
     given, e.g. a neutral control when holding the last one would leave the
-    model's domain.  The terminal multipliers are kept.  The barrier starts
+    model's domain.  The terminal multipliers are kept, and a tracking
+    reference ``X``, ``K`` (if any) moves with the controls.  The barrier starts
     at ``start``'s final one (``keep_barrier``, the default: a receding-horizon
     re-solve from a nearly optimal shifted solution then takes one or two
     iterations), or by the options' rule (``keep_barrier=False``: slower from
@@ -112,5 +122,5 @@ def shift(start: Result | WarmStart, k: int, *, pad: ArrayLike | None = None,
         eq_multipliers=_shift_rows(ws.eq_multipliers, k),
         terminal_multipliers=None if ws.terminal_multipliers is None
         else np.array(ws.terminal_multipliers, dtype=float),
-        mu=ws.mu if keep_barrier else None,
+        mu=ws.mu if keep_barrier else None, X=_shift_rows(ws.X, k), K=_shift_rows(ws.K, k),
     )
