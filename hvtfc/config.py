@@ -253,6 +253,7 @@ class ClosedLoopCfg:
     plant: str = bounded(choices=("zero-moment", "full-state"))  # truth model of OCP 2 and 3
     plant_dt: float = bounded(1e-4, 10.0)  # truth plant's RK4 step [s] (full-state: simulation.rk4_dt)
     warm_barrier: float = bounded(0.0, 1e3)  # smallest barrier a warm re-plan starts from
+    warm_feedback: bool = bounded()  # a warm re-plan starts from the previous plan's feedback policy, not its controls
     replan_max_iter: int = bounded(1, 100_000)  # DPIP iteration limit of one re-plan
     replan_kkt_tol: float = bounded(1e-14, 1.0)  # KKT tolerance of a re-plan (the next one corrects)
     replan_linesearch_failures: int = bounded(1, 1000)  # consecutive failed line searches that end a re-plan's attempt
@@ -263,6 +264,7 @@ class ClosedLoopCfg:
     fallback_barrier: float = bounded(0.0, 1e3)  # smallest barrier the second attempt starts from
     fallback_max_iter: int = bounded(1, 100_000)  # DPIP iteration limit of the second attempt
     cold_start: bool = bounded()  # a re-plan whose warm attempts fail is solved once more from the OCP's cold start
+    cold_start_after_failure: bool = bounded()  # ... also right after a failed re-plan
     terminal_weight: float = bounded(0.0, 1e12)  # re-plans' terminal penalty on the targets
     drift_gain: float = bounded(0.0, 10.0)  # re-plans aim the speed past v* by gain x drift rate x time left
     force_estimate_gain: float = bounded(0.0, 1.0)  # filter gain of the measured lift/drag factors (0: off)

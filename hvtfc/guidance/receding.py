@@ -130,7 +130,8 @@ def _attempts(planner, x, j: int, guess: Plan, barrier_floor: float):
     ``cold_start()``, the problem is solved once more from its own cold start.
     """
     problem, options = planner.problem(x[:planner.n], j, guess)
-    res = warm_solve(problem, options, guess, barrier_floor)
+    track = bool(getattr(planner, "warm_feedback", False))
+    res = warm_solve(problem, options, guess, barrier_floor, track)
     iterations, fallback = int(res.iterations), False
     second = planner.fallback(options) if not res.converged and hasattr(planner, "fallback") else None
     if second is None:
@@ -141,7 +142,7 @@ def _attempts(planner, x, j: int, guess: Plan, barrier_floor: float):
         res = warm_solve(problem, second[0], Plan.from_result(res, start=j), barrier_floor)
         iterations += int(res.iterations)
     if not res.converged:
-        res = warm_solve(problem, second[0], guess, max(barrier_floor, second[1]))
+        res = warm_solve(problem, second[0], guess, max(barrier_floor, second[1]), track)
         iterations += int(res.iterations)
     cold = planner.cold_start() if not res.converged and hasattr(planner, "cold_start") else None
     if cold is not None:

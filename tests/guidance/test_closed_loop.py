@@ -199,3 +199,44 @@ def test_a_flight_s_re_plans_start_full_once_enough_of_them_needed_the_fallback(
     for _ in range(after + 2):
         never.fallback(never.problem(x0, 1, guess)[1])
     assert never.problem(x0, 1, guess)[1].hessian == "gauss-newton"
+
+
+def test_a_warm_start_follows_the_previous_plan_s_feedback_policy(ocp2_payload):
+    """closed_loop.warm_feedback: from a state 300 ft below the plan's, U + K (x - X) brings the start's
+    trajectory back towards the plan (the open-loop controls keep it ~200 ft off), and the re-plan from
+    it converges in no more iterations (measured: RMS 131 against 206 ft; 5 against 6 iterations)."""
+    from hvtfc.guidance.warm import warm_solve
+
+    p = _planner(ocp2_payload, 0.0)
+    assert p.warm_feedback and ocp2_payload.nominal.K is not None
+    guess = ocp2_payload.nominal.shifted(1)
+    x0 = guess.X[0] + np.array([0.0, -300.0, 0.0, 0.0, 0.0])
+    problem, opts = p.problem(x0, 1, guess)
+    starts = {track: warm_solve(problem, dataclasses.replace(opts, max_iter=0), guess, 0.0, track).X
+              for track in (True, False)}
+    rms = {track: float(np.sqrt(np.mean((X[:, IZ] - guess.X[:, IZ]) ** 2))) for track, X in starts.items()}
+    assert rms[True] < 0.8 * rms[False], rms
+    its = {track: warm_solve(problem, opts, guess, 0.0, track) for track in (True, False)}
+    assert its[True].converged and its[False].converged
+    assert its[True].iterations <= its[False].iterations, (its[True].iterations, its[False].iterations)
+
+
+def test_no_cold_start_right_after_a_failed_re_plan(ocp2_payload):
+    """closed_loop.cold_start_after_failure off: a re-plan whose guess is not its predecessor's own plan
+    (that re-plan failed, so the older plan is flown on) gets no cold start; after a success it does."""
+    p = _planner(ocp2_payload, 0.0)
+    assert p.cfg.closed_loop.cold_start and not p.cfg.closed_loop.cold_start_after_failure
+    nominal = ocp2_payload.nominal  # solved at node 0
+    x1, x2 = nominal.X[1], nominal.X[2]
+    p.problem(x1, 1, nominal.shifted(1))
+    assert p.cold_start() is not None  # the first re-plan: its guess is the nominal plan
+    p.problem(x2, 2, nominal.shifted(2))
+    assert p.cold_start() is None  # the re-plan at node 1 did not replace the nominal plan: it failed
+    replanned = dataclasses.replace(nominal.shifted(2), origin=2)
+    p.problem(nominal.X[3], 3, replanned.shifted(3))
+    assert p.cold_start() is not None  # its predecessor (node 2) succeeded
+    cl = dataclasses.replace(ocp2_payload.cfg.closed_loop, cold_start_after_failure=True)
+    always = _planner(dataclasses.replace(ocp2_payload, cfg=dataclasses.replace(ocp2_payload.cfg, closed_loop=cl)), 0.0)
+    always.problem(x1, 1, nominal.shifted(1))
+    always.problem(x2, 2, nominal.shifted(2))
+    assert always.cold_start() is not None

@@ -50,19 +50,22 @@ def _stub(converges, failure: str = "iteration limit", last_step: float = 0.5):
     """A solver whose re-plan at node j (attempt a) converges iff ``converges(j, a)``; its control is 10 + j.
 
     A failed attempt stops with ``failure`` after a last line search of step ``last_step`` (0: it
-    failed); each call records (node, attempt, barrier floor, the warm start's first control).
+    failed); each call records (node, attempt, barrier floor, the warm start's first control), and
+    whether it was asked to follow the guess's feedback policy in ``solve.tracks``.
     """
     calls = []
 
-    def solve(problem, options, guess, barrier_floor=0.0):
+    def solve(problem, options, guess, barrier_floor=0.0, track=False):
         j, attempt = problem.start, options.attempt
         calls.append((j, attempt, barrier_floor, float(guess.U[0, 0])))
+        solve.tracks.append(track)
         p = _plan(j, 10.0 + j)
         ok = converges(j, attempt)
         return SimpleNamespace(X=p.X, U=p.U, s=p.s, y=p.y, mu=p.mu, converged=ok, iterations=3,
                                stop_reason="converged" if ok else failure,
                                history=SimpleNamespace(step=np.array([1.0, last_step])))
 
+    solve.tracks = []
     return solve, calls
 
 
@@ -77,6 +80,19 @@ def test_a_failed_replan_keeps_the_last_good_plan_and_is_counted(monkeypatch):
     assert fl.node_states[-1, 0] == pytest.approx(10.0 + 11.0 * 3)
     assert [c[1] for c in calls] == ["first"] * 4
     assert "node 2" in fl.replan_messages[2] and "iteration limit" in fl.replan_messages[2]
+
+
+def test_the_planner_s_warm_feedback_reaches_every_warm_attempt(monkeypatch):
+    """A planner with ``warm_feedback`` has each attempt from the guess follow its policy (here the first
+    fails by a line search, so the fallback restarts from the guess too); without it none does."""
+    for flag in (True, False):
+        solve, calls = _stub(lambda j, a: a == "fallback", failure="line-search failure")
+        monkeypatch.setattr(receding, "warm_solve", solve)
+        planner = _Planner(with_fallback=True)
+        if flag:
+            planner.warm_feedback = True
+        fly_closed_loop(planner, _Integrator(), np.array([0.0]), _plan(0, 0.0), 1)
+        assert len(solve.tracks) == len(calls) > 4 and set(solve.tracks) == {flag}
 
 
 def test_a_first_attempt_out_of_iterations_is_continued_by_the_fallback(monkeypatch):
