@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -35,8 +36,10 @@ from hvtfc.aero.base import AeroModel
 from hvtfc.errors import DomainError, HvtfcError
 from hvtfc.guidance.dispersions import NOMINAL, CaseDispersion
 from hvtfc.kernels import KernelFallback
+from hvtfc.kernels._jit import FLOAT_ERRORS
 from hvtfc.kernels.atmosphere import freestream_one
 from hvtfc.kernels.panel import panel_one, trim_one
+from hvtfc.kernels.plant import fly_interval_k
 
 
 class DispersedDirect(DirectAero):
@@ -128,6 +131,9 @@ class Plant:
         limits: the domain the flight must stay in.
         gain: K of the α feedback (full-state plant) [rad/rad].
         wind_fps: constant vertical wind, positive up [ft/s].
+        compiled: fly a :class:`DispersedDirect` plant's intervals with the compiled kernel
+            (:func:`hvtfc.kernels.plant.fly_interval_k`; the same numbers) where it can; False: the
+            Python steps throughout (the reference the kernel is tested against).
     """
 
     aero: AeroModel
@@ -137,6 +143,7 @@ class Plant:
     limits: PlantLimits
     gain: float = 0.0
     wind_fps: float = 0.0
+    compiled: bool = True
 
     @property
     def n(self) -> int:
@@ -226,8 +233,11 @@ class Plant:
         steps = max(1, math.ceil((t1 - t0) / self.dt - 1e-9))
         h = (t1 - t0) / steps
         x = np.array(s, dtype=float)
-        states, times = [], []
-        for i in range(steps):
+        states = np.empty((steps, x.size))
+        done = self._compiled_steps(x, h, steps, u_plan, alpha0, alpha1, states)
+        if done:
+            x = states[done - 1].copy()
+        for i in range(done, steps):  # the Python steps: all, or from where the kernel stopped
             t = t0 + i * h
             a_lo = alpha0 + (alpha1 - alpha0) * i / steps
             a_hi = alpha0 + (alpha1 - alpha0) * (i + 1) / steps
@@ -239,9 +249,32 @@ class Plant:
                 raise DomainError(f"the plant left its domain at t = {t:.3f} s: {exc}") from None
             except (HvtfcError, ValueError, ZeroDivisionError, OverflowError) as exc:
                 raise DomainError(f"the plant left its domain at t = {t:.3f} s: {exc}") from None
-            states.append(x)
-            times.append(t + h)
-        return np.array(states), np.array(times)
+            states[i] = x
+        return states, (t0 + np.arange(steps) * h) + h
+
+    @cached_property
+    def _kernel_args(self):
+        """The compiled kernel's parameter arrays, or None where it does not apply."""
+        a = self.aero
+        if not self.compiled or not isinstance(a, DispersedDirect):
+            return None
+        d, lim, veh = a.d, self.limits, a.vehicle
+        disp = np.array([d.density_scale, d.temperature_offset_R, d.lift_factor, d.drag_factor, d.moment_factor])
+        params = np.array([veh.mass, veh.iyy, self.g, a.gamma, self.gain, self.wind_fps])
+        limits = np.array([*lim.altitude, *lim.mach, *lim.alpha], dtype=float)
+        return a._geometry, a._atm_params, disp, params, limits, self.model == "full-state"
+
+    def _compiled_steps(self, x, h: float, steps: int, u_plan: float, alpha0: float, alpha1: float,
+                        out: np.ndarray) -> int:
+        """The steps :func:`~hvtfc.kernels.plant.fly_interval_k` completed into ``out`` (0: none, or no kernel)."""
+        args = self._kernel_args
+        if args is None:
+            return 0
+        try:
+            return int(fly_interval_k(*args, x, float(h), int(steps), float(u_plan), float(alpha0),
+                                      float(alpha1), out))
+        except FLOAT_ERRORS:  # the kernels running as Python (NUMBA_DISABLE_JIT=1) met a float error
+            return 0
 
     def _rk4(self, x, t, h, u_plan, a0, a1):
         """One RK4 step; the feedback's α reference is linear over the step (a0 → a1)."""

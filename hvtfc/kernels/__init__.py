@@ -14,7 +14,8 @@ package explicitly instead:
 - :mod:`~hvtfc.kernels.dynamics`: point-mass rates and one RK4 step;
 - :mod:`~hvtfc.kernels.second_order`: exact second partials of the zero-moment RK4 step;
 - :mod:`~hvtfc.kernels.trajectory`, :mod:`~hvtfc.kernels.ocp`, :mod:`~hvtfc.kernels.riccati`:
-  whole trajectories, the solver's rollouts and batches, and its backward recursion.
+  whole trajectories, the solver's rollouts and batches, and its backward recursion;
+- :mod:`~hvtfc.kernels.plant`: the closed loop's dispersed truth plant over one node interval.
 
 Each kernel gives its array path's numbers (held to it by
 ``tests/kernels/test_kernels.py``). A kernel never decides an unusual case:

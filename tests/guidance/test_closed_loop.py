@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from hvtfc.dynamics import IV, IX, IZ
-from hvtfc.errors import InputError
+from hvtfc.errors import HvtfcError, InputError
 from hvtfc.guidance import DispersionSpec, draw, run_case
 from hvtfc.thesis.closed_loop import fly_case
 from hvtfc.thesis.problems import ocp_cost
@@ -99,6 +99,48 @@ def test_the_plant_without_dispersions_is_the_zero_moment_model(ocp2_payload, sm
     ours, _, _ = plant.rates(x, 0.003)
     np.testing.assert_allclose(ours, dyn.rhs(x, np.array([0.003])), rtol=1e-12, atol=1e-12)
     assert ours[IV] < 0.0
+
+
+def _fly_both(plant, x, k, u, X):
+    """The interval k -> k + 1 flown by the compiled kernel and by the Python steps: (states, times) or the error."""
+    out = []
+    for p in (plant, dataclasses.replace(plant, compiled=False)):
+        try:
+            out.append(p.fly_interval(x, float(k), k + 1.0, u, X[k, 3], X[k + 1, 3]))
+        except HvtfcError as exc:
+            out.append(str(exc))
+    return out
+
+
+def test_the_compiled_plant_flies_the_python_steps(ocp2_payload):
+    """hvtfc.kernels.plant against the Python RK4 of Plant: the dispersed zero-moment and full-state
+    plants in a wind agree to the last bits (measured 1.2e-16 relative), and where the Python steps
+    raise (leaving the domain, a non-positive dispersed temperature) the compiled path raises the same."""
+    from hvtfc.thesis.closed_loop import plant_for
+
+    c = ocp2_payload.cfg.closed_loop
+    X, U = ocp2_payload.nominal.X, ocp2_payload.nominal.U
+    worst, errors, compared = 0.0, [], 0
+    for case in range(3):
+        d = dataclasses.replace(draw(DispersionSpec.from_config(c.dispersions), c.seed, case), wind_fps=8.0 * (case - 1))
+        zero = plant_for(ocp2_payload, d)
+        full = dataclasses.replace(zero, model="full-state", gain=0.5, dt=0.05)
+        for k in (0, 40, 100):
+            for plant, x, u in ((zero, X[k], U[k, 0]), (full, np.append(X[k], 1e-3), -0.01 * case)):
+                a, b = _fly_both(plant, x, k, u, X)
+                if isinstance(a, str) or isinstance(b, str):
+                    assert a == b
+                    errors.append(a)
+                    continue
+                np.testing.assert_array_equal(a[1], b[1])
+                worst = max(worst, float(np.max(np.abs(a[0] - b[0]) / np.abs(b[0]))))
+                compared += 1
+    assert compared >= 9 and worst <= 1e-15, (compared, worst)
+    assert any("left its domain" in e for e in errors)  # the full-state elevons above leave the alpha range
+    cold = plant_for(ocp2_payload, dataclasses.replace(draw(DispersionSpec.from_config(c.dispersions), c.seed, 0),
+                                                       temperature_offset_R=-1000.0))
+    a, b = _fly_both(cold, X[0], 0, U[0, 0], X)
+    assert a == b and "temperature non-positive" in a, a
 
 
 def test_the_full_state_plant_follows_the_plan_with_the_alpha_feedback(ocp2_payload, smoke_cfg):
