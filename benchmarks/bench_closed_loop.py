@@ -6,9 +6,11 @@
 - ``closed_loop.monte_carlo_200``: 200 closed-loop OCP 2 cases with the default
   dispersions on the embedded LocalCluster (one worker process per core);
   target 2 min and a success rate of at least 95 %.
-- ``closed_loop.scaling_1_to_2``: the same cases on 1 and on 2 worker
-  processes; target at least 1.6x faster (``SCALING_CASES`` cases, not 200:
-  the machine is shared, the 200 run once).
+- ``closed_loop.scaling_1_to_2``: the same 200 cases on 1 and on 2 worker
+  processes (the 2-worker run is the Monte Carlo row's on a 2-core machine);
+  target at least 1.6x faster, and the results identical to the bit. (On 16
+  cases, as measured before, the embedded cluster's start and one long
+  failing flight weigh too much: 1.4x where the 200 give the real figure.)
 - ``closed_loop.vs_open_loop``: median |terminal altitude| and |velocity| error
   of the open loop over the closed loop's on the 200 cases; target at least 10x.
 
@@ -29,7 +31,6 @@ import numpy as np
 from benchmarks.common import ROOT, ensure_stages, row
 
 CASES = 200
-SCALING_CASES = 16
 
 
 def setup(artifacts=None):
@@ -66,19 +67,22 @@ def _monte_carlo(payload, cases: int, workers: int | None):
     return time.perf_counter() - t0, out
 
 
-def scaling_row(payload, cases: int = SCALING_CASES) -> dict:
+def scaling_row(payload, cases: int, two: tuple | None = None) -> dict:
+    """The cases on 1 worker process against 2 (``two``: an earlier 2-worker run's (wall, results))."""
+    t2, r2 = two if two is not None else _monte_carlo(payload, cases, 2)
     t1, r1 = _monte_carlo(payload, cases, 1)
-    t2, r2 = _monte_carlo(payload, cases, 2)
-    same = all(np.array_equal(a["closed"]["states"], b["closed"]["states"]) for a, b in zip(r1, r2)
-               if "closed" in a and "closed" in b)
+    same = len(r1) == len(r2) and all(
+        np.array_equal(a["closed"]["states"], b["closed"]["states"]) if "closed" in a and "closed" in b
+        else a.get("error") == b.get("error") for a, b in zip(r1, r2))
     return row(f"{cases} closed-loop OCP 2 cases, 2 worker processes (baseline: 1)", t2, "1 worker process", t1,
                None, id="closed_loop.scaling_1_to_2", target_ratio=1.6, cases=cases, identical=bool(same))
 
 
-def monte_carlo_rows(payload, cases: int = CASES) -> list[dict]:
+def monte_carlo_rows(payload, cases: int = CASES, mc: tuple | None = None) -> list[dict]:
+    """The Monte Carlo's rows from its run ``mc`` = (wall, results) on the embedded cluster (None: run it)."""
     from hvtfc.thesis.closed_loop_summary import summary
 
-    wall, out = _monte_carlo(payload, cases, None)
+    wall, out = mc if mc is not None else _monte_carlo(payload, cases, None)
     s = summary(2, out, payload.cfg.closed_loop.seed)
     rows = [row(f"{cases} closed-loop OCP 2 cases, default dispersions, embedded LocalCluster "
                 f"({os.cpu_count()} workers); success {100 * s['success_rate']:.1f} %", wall, target_s=120.0,
@@ -100,7 +104,7 @@ def monte_carlo_rows(payload, cases: int = CASES) -> list[dict]:
 
 def run(cfg=None, quick: bool = False, artifacts=None) -> list[dict]:
     _, payload = setup(artifacts)
-    rows = [replan_row(payload)]
-    rows.append(scaling_row(payload, 4 if quick else SCALING_CASES))
-    rows += monte_carlo_rows(payload, 20 if quick else CASES)
-    return rows
+    cases = 20 if quick else CASES
+    mc = _monte_carlo(payload, cases, None)  # one worker per core: the scaling row's 2 on this machine
+    return [replan_row(payload), scaling_row(payload, cases, mc if os.cpu_count() == 2 else None),
+            *monte_carlo_rows(payload, cases, mc)]
