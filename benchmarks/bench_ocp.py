@@ -122,7 +122,7 @@ def ipopt_row(cfg, number, tfc, sol, t_dpip, repeats) -> dict:
         setups.append(nlp.setup_s)
         solves.append(res.solve_s)
     total = statistics.median(a + b for a, b in zip(setups[1:], solves[1:], strict=True))
-    rel = (res.cost - sol.result.cost) / abs(sol.result.cost)
+    rel = (sol.result.cost - res.cost) / abs(res.cost)  # DPIP above IPOPT: positive
     extra = {}
     if number == 2:
         extra["ipopt_zones_match"] = bool(np.array_equal(zone_masks(cfg, res.X[:, IX]), zones))
