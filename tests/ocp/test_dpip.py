@@ -24,6 +24,7 @@ from hvtfc.ocp.dpip import (
     control_box_constraint,
     next_state_constraint,
     rollout,
+    shift,
     solve,
     stack_constraints,
 )
@@ -142,8 +143,16 @@ def test_feedback_gains_are_the_riccati_gains_and_a_tracking_warm_start_is_optim
     assert tracked.converged and tracked.iterations == 0, tracked.message
     np.testing.assert_allclose(tracked.U, U_ref, rtol=0, atol=1e-13)  # measured 2e-15
     assert tracked.cost == pytest.approx(0.5 * x1 @ P0 @ x1, rel=1e-13)
+    np.testing.assert_array_equal(tracked.feedback, res.feedback)  # no backward pass: the policy it started from
     open_loop = solve(pb1, None, Options(), warm=WarmStart(U=res.U))  # the controls alone are not
     assert open_loop.iterations == 1
+    # controls of the caller's own are not corrected by a warm start's gains
+    own = solve(pb1, res.U, Options(), warm=WarmStart(U=res.U, X=res.X, K=res.feedback))
+    assert own.iterations == 1
+    # shifted, the gains move with the controls and the padded node flies without feedback
+    moved = shift(WarmStart(U=res.U, X=res.X, K=res.feedback), 2)
+    np.testing.assert_array_equal(moved.K[:-2], res.feedback[2:])
+    assert not moved.K[-2:].any() and moved.X.shape == res.X.shape
     with pytest.raises(InputError, match=r"warm.X and warm.K must have shapes \(30, 2\) and \(29, 1, 2\)"):
         solve(pb1, None, Options(), warm=WarmStart(U=res.U, X=res.X, K=res.feedback[:, :, :1]))
 

@@ -103,6 +103,7 @@ def solve(
         raise InputError("problem must be a hvtfc.ocp.problem.Problem")
     if isinstance(warm, Result):
         warm = WarmStart.from_result(warm)
+    from_warm = U0 is None  # the warm start's own controls (its X and K belong to them)
     if U0 is None:
         if warm is None:
             raise InputError("U0 is None and no warm start is given")
@@ -112,7 +113,8 @@ def solve(
         check_problem(problem, U)  # one-line errors for functions that return the wrong shapes
     ev = Evaluator(problem, opts, U.shape[1])
     if warm is not None:
-        U = _tracked(ev, U, warm)
+        if from_warm:
+            U = _tracked(ev, U, warm)
         s0 = warm.s if s0 is None else s0
         y0 = warm.y if y0 is None else y0
     st = _start(ev, U, opts, s0, y0, warm)
@@ -123,6 +125,8 @@ def solve(
         _iteration(ev, st, opts)
     _final_kkt(ev, st, opts)
     res = _result(st, opts, time.perf_counter() - t_start)
+    if res.feedback is None and from_warm and warm is not None and warm.K is not None:
+        res = dataclasses.replace(res, feedback=np.array(warm.K, dtype=float))  # no backward pass ran
     note = None if res.converged else infeasibility(problem, st.pt.c, st.pt.h, st.pt.hf,
                                                     opts.inequality_tol, opts.equality_tol)
     return res if note is None else dataclasses.replace(res, message=f"{note} ({res.stop_reason}: {res.message})")
@@ -190,8 +194,8 @@ def _initial_controls(problem: Problem, U0: ArrayLike) -> Array:
 def _tracked(ev: Evaluator, U: Array, warm: WarmStart) -> Array:
     """``U`` corrected by ``warm``'s feedback gains for the problem's ``x0`` (unchanged without them).
 
-    With ``warm.X`` ``(N, n)`` and ``warm.K`` ``(N-1, m, n)`` the controls are
-    ``U_k + K_k (x_k - X_k)`` along their own rollout from ``x0``
+    With ``warm.X`` ``(N, n)`` and ``warm.K`` ``(N-1, m, n)`` (and no ``U0`` of
+    the caller's) the controls are ``U_k + K_k (x_k - X_k)`` along their own rollout from ``x0``
     (:func:`~hvtfc.ocp.dpip.linesearch.tracking_controls`); where that rollout
     is unusable the controls stay ``U``.
     """

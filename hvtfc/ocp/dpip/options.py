@@ -107,9 +107,10 @@ class Options:
         (``None``: ``eps**(1/3)``, and ``eps**(1/3)`` from an analytic Jacobian
         or ``eps**(1/4)`` from a differenced one).
     check_problem:
-        Check the problem's functions (shapes, finiteness at the initial
-        trajectory) before the first iteration, so a wrong one gets a one-line
-        error instead of a failure deep inside the solver. A caller that
+        Check the shapes of what the problem's functions return (called once
+        at ``x0`` with the first controls) before the first iteration, so a
+        wrong one gets a one-line error instead of a failure deep inside the
+        solver. A caller that
         re-solves a problem it has already checked many times (a
         receding-horizon re-plan of a built-in OCP) may turn it off; the
         numbers are the same.

@@ -157,9 +157,11 @@ class Result:
         :class:`History`.
     feedback:
         The control feedback gains ``K`` ``(N-1, m, n)`` of the last backward pass
-        (``None`` if none ran): ``u ≈ U + K (x - X)`` near the solution, the
-        policy a warm start from another state can follow
-        (:class:`~hvtfc.ocp.dpip.warm.WarmStart`'s ``X`` and ``K``).
+        (a warm start's own ``K`` when it stopped before any; ``None`` without
+        either): ``u ≈ U + K (x - X)`` near the solution, the policy a warm start
+        from another state can follow (give it as
+        :class:`~hvtfc.ocp.dpip.warm.WarmStart`'s ``X`` and ``K``;
+        ``WarmStart.from_result`` does not, since it restarts from the same state).
 
     A re-solve can start where this one ended:
     ``solve(problem, None, options, warm=WarmStart.from_result(res))``, or

@@ -52,9 +52,9 @@ class WarmStart:
         ``Options.initial_penalty``.
     X, K:
         The previous solution's states ``(N, n)`` and control feedback gains
-        ``(N-1, m, n)`` (its ``Result.feedback``), or ``None``. With both, the
-        solve starts from ``U_k + K_k (x_k - X_k)`` along that rollout from the
-        problem's ``x0``: from a state off the previous trajectory the start
+        ``(N-1, m, n)`` (its ``Result.feedback``), or ``None``. With both (and
+        ``U0=None``: the controls are these ``U``), the solve starts from
+        ``U_k + K_k (x_k - X_k)`` along that rollout from the problem's ``x0``: from a state off the previous trajectory the start
         follows it instead of drifting away under the open-loop ``U`` (if that
         rollout leaves the domain, ``U`` itself).
     """
@@ -98,7 +98,8 @@ def shift(start: Result | WarmStart, k: int, *, pad: ArrayLike | None = None,
     repeat the last control (held), or are ``pad`` (shape ``(m,)``) when
     given, e.g. a neutral control when holding the last one would leave the
     model's domain.  The terminal multipliers are kept, and a tracking
-    reference ``X``, ``K`` (if any) moves with the controls.  The barrier starts
+    reference ``X``, ``K`` (if any) moves with the controls (no feedback on
+    the padded nodes).  The barrier starts
     at ``start``'s final one (``keep_barrier``, the default: a receding-horizon
     re-solve from a nearly optimal shifted solution then takes one or two
     iterations), or by the options' rule (``keep_barrier=False``: slower from
@@ -122,5 +123,13 @@ def shift(start: Result | WarmStart, k: int, *, pad: ArrayLike | None = None,
         eq_multipliers=_shift_rows(ws.eq_multipliers, k),
         terminal_multipliers=None if ws.terminal_multipliers is None
         else np.array(ws.terminal_multipliers, dtype=float),
-        mu=ws.mu if keep_barrier else None, X=_shift_rows(ws.X, k), K=_shift_rows(ws.K, k),
+        mu=ws.mu if keep_barrier else None, X=_shift_rows(ws.X, k), K=_held_gains(ws.K, k),
     )
+
+
+def _held_gains(K: Array | None, k: int) -> Array | None:
+    """Feedback gains shifted ``k`` nodes, zero on the ``k`` padded nodes (they fly the padded controls)."""
+    out = _shift_rows(K, k)
+    if out is not None and k:
+        out[out.shape[0] - k:] = 0.0
+    return out
