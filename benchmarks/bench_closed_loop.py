@@ -105,6 +105,7 @@ def monte_carlo_rows(payload, cases: int = CASES, mc: tuple | None = None) -> li
 def run(cfg=None, quick: bool = False, artifacts=None) -> list[dict]:
     _, payload = setup(artifacts)
     cases = 20 if quick else CASES
+    first = replan_row(payload)  # (its flight also compiles any stale kernel before the timed runs)
     mc = _monte_carlo(payload, cases, None)  # one worker per core: the scaling row's 2 on this machine
-    return [replan_row(payload), scaling_row(payload, cases, mc if os.cpu_count() == 2 else None),
+    return [first, scaling_row(payload, cases, mc if os.cpu_count() == 2 else None),
             *monte_carlo_rows(payload, cases, mc)]

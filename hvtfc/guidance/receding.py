@@ -29,7 +29,12 @@ The problem itself comes from a *planner* (the thesis's OCPs are one,
   the first with the plant's state, the control flown there and the lift and
   drag the vehicle senses (:meth:`~hvtfc.guidance.plant.Plant.sensed`, what
   its accelerometers measure), e.g. to estimate how far the truth's forces
-  are from the model's.
+  are from the model's;
+- optionally ``warm_feedback``: true to start each warm attempt from the
+  previous plan's feedback policy (:func:`~hvtfc.guidance.warm.warm_solve`);
+- optionally ``replanned(ok)``: called after every re-plan that ran its
+  attempts (not one that raised) with whether it converged, e.g. to skip a
+  cold start right after one that failed them all.
 
 A re-plan that does not converge (after every attempt) is *failed*:
 it is counted (``Flight.replan_ok``) and the vehicle keeps flying the last
@@ -171,6 +176,8 @@ def _replan(planner, x, j: int, guess: Plan, barrier_floor: float, fl: Flight) -
     fl.solve_times.append(time.perf_counter() - t0)
     fl.iterations.append(iterations)
     ok = bool(res.converged) and bool(np.all(np.isfinite(res.U)))
+    if hasattr(planner, "replanned"):
+        planner.replanned(ok)
     fl.replan_ok.append(ok)
     fl.replan_fallback.append(fallback)
     fl.replan_messages.append(str(res.stop_reason) if ok else f"re-plan at node {j}: {res.stop_reason}")

@@ -130,8 +130,7 @@ class OCPPlanner:
         self.targets = payload.targets
         self._drift = [0.0, 0.0]  # speed innovations summed [ft/s] over the time they built up in [s]
         self._last_start = -1
-        self._last_problem = -1  # the node of the last problem built (-1: none yet)
-        self._after_failure = False  # that problem's guess was not its predecessor's plan (which failed)
+        self._after_failure = False  # the flight's last re-plan failed (replanned)
         self.elevon_plant = plant_model == "full-state" and self.number != 1
         self.full_state_plant = plant_model == "full-state" or self.number == 1
         self.force_factors = [1.0, 1.0]  # the estimated truth/model lift and drag factors [-]
@@ -228,8 +227,6 @@ class OCPPlanner:
         ``closed_loop.full_hessian_after`` re-plans of the flight needed the fallback (a hard case:
         Gauss–Newton would crawl to its iteration limit every time).
         """
-        self._after_failure = self._last_problem >= 0 and guess.origin != self._last_problem
-        self._last_problem = start
         cfg = self._config_from(x0, start)
         zones = zone_masks(self.cfg, guess.X[:, IX]) if self.number == 2 else None
         ocp = build_ocp(self.number, cfg, self.guidance_aero(), zones=zones)
@@ -242,7 +239,8 @@ class OCPPlanner:
             problem = dataclasses.replace(problem, terminal_cost=lf, terminal_cost_grad=lg,
                                           terminal_cost_hess=lh)
         lsf = c.replan_linesearch_failures
-        # the open-loop OCP's own solve checked this problem's functions: its re-plans skip that
+        # the functions are the open-loop OCP's, which its own solve checked, and this module's
+        # terminal penalty (tested): the re-plans skip the check
         base = dataclasses.replace(ocp.options, kkt_tol=c.replan_kkt_tol, max_linesearch_failures=lsf,
                                    check_problem=False)
         self._cold = (ocp.u0, base)
@@ -289,14 +287,22 @@ class OCPPlanner:
         The open-loop OCP's own start (its initial controls, barrier, Hessian and iteration
         limit) for the last problem :meth:`problem` built, at ``closed_loop.replan_kkt_tol``;
         None when ``closed_loop.cold_start`` is off, and right after a failed re-plan unless
-        ``closed_loop.cold_start_after_failure`` is on (where the previous re-plan's cold start
-        failed, the next one nearly always fails too, at most of its iteration limit: the flight
-        cannot meet its constraints there).
+        ``closed_loop.cold_start_after_failure`` is on (where a re-plan failed every attempt, the
+        flight can nearly never meet its constraints, and the next cold start fails too, at most of
+        its iteration limit).
         """
         c = self.cfg.closed_loop
         if not c.cold_start or self._cold is None or (self._after_failure and not c.cold_start_after_failure):
             return None
         return self._cold
+
+    def replanned(self, ok: bool) -> None:
+        """Told after every re-plan that ran its attempts whether it converged (:meth:`cold_start` reads it).
+
+        Args:
+            ok: the re-plan converged.
+        """
+        self._after_failure = not ok
 
     def references(self, plan: Plan):
         """Per interval the control the plant flies, and the plan's α at the nodes.

@@ -264,21 +264,22 @@ def test_a_warm_start_follows_the_previous_plan_s_feedback_policy(ocp2_payload):
 
 
 def test_no_cold_start_right_after_a_failed_re_plan(ocp2_payload):
-    """closed_loop.cold_start_after_failure off: a re-plan whose guess is not its predecessor's own plan
-    (that re-plan failed, so the older plan is flown on) gets no cold start; after a success it does."""
+    """closed_loop.cold_start_after_failure off: right after a re-plan that failed every attempt
+    (``replanned(False)``) the next one gets no cold start; after a converged one it does, and so it
+    does after a failure with the key on."""
     p = _planner(ocp2_payload, 0.0)
     assert p.cfg.closed_loop.cold_start and not p.cfg.closed_loop.cold_start_after_failure
-    nominal = ocp2_payload.nominal  # solved at node 0
-    x1, x2 = nominal.X[1], nominal.X[2]
-    p.problem(x1, 1, nominal.shifted(1))
-    assert p.cold_start() is not None  # the first re-plan: its guess is the nominal plan
-    p.problem(x2, 2, nominal.shifted(2))
-    assert p.cold_start() is None  # the re-plan at node 1 did not replace the nominal plan: it failed
-    replanned = dataclasses.replace(nominal.shifted(2), origin=2)
-    p.problem(nominal.X[3], 3, replanned.shifted(3))
-    assert p.cold_start() is not None  # its predecessor (node 2) succeeded
+    nominal = ocp2_payload.nominal
+    p.problem(nominal.X[0], 0, nominal)
+    assert p.cold_start() is not None  # the first re-plan
+    p.replanned(False)
+    p.problem(nominal.X[1], 1, nominal.shifted(1))
+    assert p.cold_start() is None
+    p.replanned(True)
+    p.problem(nominal.X[2], 2, nominal.shifted(2))
+    assert p.cold_start() is not None
     cl = dataclasses.replace(ocp2_payload.cfg.closed_loop, cold_start_after_failure=True)
     always = _planner(dataclasses.replace(ocp2_payload, cfg=dataclasses.replace(ocp2_payload.cfg, closed_loop=cl)), 0.0)
-    always.problem(x1, 1, nominal.shifted(1))
-    always.problem(x2, 2, nominal.shifted(2))
+    always.replanned(False)
+    always.problem(nominal.X[1], 1, nominal.shifted(1))
     assert always.cold_start() is not None

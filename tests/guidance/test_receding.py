@@ -95,6 +95,17 @@ def test_the_planner_s_warm_feedback_reaches_every_warm_attempt(monkeypatch):
         assert len(solve.tracks) == len(calls) > 4 and set(solve.tracks) == {flag}
 
 
+def test_the_planner_is_told_each_re_plan_s_outcome(monkeypatch):
+    """``replanned(ok)`` after every re-plan that ran its attempts, in order."""
+    solve, _ = _stub(lambda j, a: j != 2)
+    monkeypatch.setattr(receding, "warm_solve", solve)
+    planner = _Planner(with_fallback=False)
+    told = []
+    planner.replanned = told.append
+    fly_closed_loop(planner, _Integrator(), np.array([0.0]), _plan(0, 0.0), 1)
+    assert told == [True, True, False, True]
+
+
 def test_a_first_attempt_out_of_iterations_is_continued_by_the_fallback(monkeypatch):
     # every first attempt runs out of iterations, every fallback converges: the fallback starts from
     # the first attempt's last iterate (its control 10 + j) at the loop's barrier floor (0)
