@@ -75,6 +75,14 @@ class DispersedDirect(DirectAero):
             raise DomainError("dispersion: the temperature offset makes the temperature non-positive")
         return v / (self.atmosphere.a_sl * math.sqrt(t / self.atmosphere.t_sl)), p, t
 
+    def kernel_params(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(geometry, atmosphere, dispersion)`` as :mod:`hvtfc.kernels.plant` takes them: the panel
+        geometry, the atmosphere parameters, and (density scale, temperature offset [R], lift, drag
+        and moment factors)."""
+        d = self.d
+        disp = np.array([d.density_scale, d.temperature_offset_R, d.lift_factor, d.drag_factor, d.moment_factor])
+        return self._geometry, self._atm_params, disp
+
     def _scaled(self, values: dict) -> dict:
         out = dict(values)
         for key, f in (("lift", self.d.lift_factor), ("drag", self.d.drag_factor),
@@ -258,11 +266,10 @@ class Plant:
         a = self.aero
         if not self.compiled or not isinstance(a, DispersedDirect):
             return None
-        d, lim, veh = a.d, self.limits, a.vehicle
-        disp = np.array([d.density_scale, d.temperature_offset_R, d.lift_factor, d.drag_factor, d.moment_factor])
+        lim, veh = self.limits, a.vehicle
         params = np.array([veh.mass, veh.iyy, self.g, a.gamma, self.gain, self.wind_fps])
         limits = np.array([*lim.altitude, *lim.mach, *lim.alpha], dtype=float)
-        return a._geometry, a._atm_params, disp, params, limits, self.model == "full-state"
+        return *a.kernel_params(), params, limits, self.model == "full-state"
 
     def _compiled_steps(self, x, h: float, steps: int, u_plan: float, alpha0: float, alpha1: float,
                         out: np.ndarray) -> int:

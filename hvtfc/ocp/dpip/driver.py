@@ -112,12 +112,13 @@ def solve(
     if opts.check_problem:
         check_problem(problem, U)  # one-line errors for functions that return the wrong shapes
     ev = Evaluator(problem, opts, U.shape[1])
+    X0 = None  # the initial flight, when the tracking start has already flown it
     if warm is not None:
         if from_warm:
-            U = _tracked(ev, U, warm)
+            U, X0 = _tracked(ev, U, warm)
         s0 = warm.s if s0 is None else s0
         y0 = warm.y if y0 is None else y0
-    st = _start(ev, U, opts, s0, y0, warm)
+    st = _start(ev, U, opts, s0, y0, warm, X0)
     if opts.verbose:
         print(f"{'iter':>5} {'cost':>14} {'viol':>9} {'kkt':>9} {'mu':>9} "
               f"{'step':>7} {'reg':>8} {'|du|':>9}")
@@ -191,8 +192,9 @@ def _initial_controls(problem: Problem, U0: ArrayLike) -> Array:
     return U
 
 
-def _tracked(ev: Evaluator, U: Array, warm: WarmStart) -> Array:
-    """``U`` corrected by ``warm``'s feedback gains for the problem's ``x0`` (unchanged without them).
+def _tracked(ev: Evaluator, U: Array, warm: WarmStart) -> tuple[Array, Array | None]:
+    """``(U, X)``: ``U`` corrected by ``warm``'s feedback gains for the problem's ``x0``, and its flight
+    (``U`` unchanged and ``None`` without gains).
 
     With ``warm.X`` ``(N, n)`` and ``warm.K`` ``(N-1, m, n)`` (and no ``U0`` of
     the caller's) the controls are ``U_k + K_k (x_k - X_k)`` along their own rollout from ``x0``
@@ -200,7 +202,7 @@ def _tracked(ev: Evaluator, U: Array, warm: WarmStart) -> Array:
     is unusable the controls stay ``U``.
     """
     if warm.X is None or warm.K is None:
-        return U
+        return U, None
     N, n, (K, m) = ev.pb.N, ev.n, U.shape
     X_ref, gains = np.asarray(warm.X, dtype=float), np.asarray(warm.K, dtype=float)
     if X_ref.shape != (N, n) or gains.shape != (K, m, n):
@@ -209,14 +211,14 @@ def _tracked(ev: Evaluator, U: Array, warm: WarmStart) -> Array:
     if not (np.all(np.isfinite(X_ref)) and np.all(np.isfinite(gains))):
         raise InputError("warm.X and warm.K must be finite")
     tracked = tracking_controls(ev, X_ref, U, gains)
-    return U if tracked is None else tracked
+    return (U, None) if tracked is None else (tracked[1], tracked[0])
 
 
-def _initial_trajectory(ev: Evaluator, U: Array) -> tuple[Array, Array, float]:
-    """Roll out ``U``, check it, read the constraint sizes: ``(X, c, J0)``."""
+def _initial_trajectory(ev: Evaluator, U: Array, X: Array | None = None) -> tuple[Array, Array, float]:
+    """Roll out ``U`` (unless its flight ``X`` is given), check it, read the constraint sizes: ``(X, c, J0)``."""
     name = ev.pb.name
     try:
-        X = rollout(ev.pb, U)
+        X = rollout(ev.pb, U) if X is None else X
     except DomainError as exc:
         raise DomainError(f"{name}: initial controls leave the model domain: {exc}") from exc
     if not np.all(np.isfinite(X)):
@@ -294,8 +296,8 @@ def _warm_multipliers(ev: Evaluator, opts: Options,
 
 
 def _start(ev: Evaluator, U: Array, opts: Options, s0: ArrayLike | None,
-           y0: ArrayLike | None, warm: WarmStart | None = None) -> _State:
-    X, c, J0 = _initial_trajectory(ev, U)
+           y0: ArrayLike | None, warm: WarmStart | None = None, X0: Array | None = None) -> _State:
+    X, c, J0 = _initial_trajectory(ev, U, X0)
     K, p, tol = ev.K, ev.p, opts.kkt_tol
     variant, infeasible = _variant(ev, c, opts)
     if p and warm is not None and warm.mu is not None:

@@ -97,8 +97,9 @@ def trial(ev: Evaluator, pt: Point, g: Gains, step: float, tau: float, infeasibl
     return Point(Xn, Un, sn, yn, cn, hn, hfn, J, al_terms(hn, hfn, lam_h, lam_f, rho))
 
 
-def tracking_controls(ev: Evaluator, X_ref: Array, U: Array, K: Array) -> Array | None:
-    """The controls ``u_k = U_k + K_k (x_k - X_ref_k)`` flown from the problem's ``x0`` (None: unusable).
+def tracking_controls(ev: Evaluator, X_ref: Array, U: Array, K: Array) -> tuple[Array, Array] | None:
+    """``(X, U)``: the controls ``u_k = U_k + K_k (x_k - X_ref_k)`` flown from the problem's ``x0``, and
+    that flight (None: unusable).
 
     The warm start of a re-solve from a state off the previous solution's: its
     controls corrected by its feedback gains ``K`` ``(N-1, m, n)`` for where the
@@ -118,7 +119,7 @@ def tracking_controls(ev: Evaluator, X_ref: Array, U: Array, K: Array) -> Array 
     ku[0] = K[0] @ (x0 - X[0])  # node 0's correction as a feed-forward: the rollout starts at X[0]
     X[0] = x0
     try:
-        return _rollout(ev, X, U, ku, K, 1.0)[1]
+        return _rollout(ev, X, U, ku, K, 1.0)
     except Reject:
         return None
 
