@@ -16,6 +16,8 @@ import hashlib
 from pathlib import Path
 
 import numba
+from numba import types
+from numba.extending import overload
 
 _STAMP = "kernels-source.sha256"
 
@@ -57,8 +59,38 @@ clear_stale_cache(Path(__file__).resolve().parent)
 #: numpy's error model: a division by zero gives inf/NaN, as in the array paths, not an exception)
 njit = numba.njit(cache=True, nogil=True, error_model="numpy")
 
+#: :data:`njit` for a thin link of a call chain: its body is typed into each caller (numba IR
+#: inlining) instead of compiled on its own. numba optimises a kernel's whole call tree again at
+#: every compiled level above it, so each thin level removed from a deep chain (rollout → step →
+#: rates → aero → fit) saves a re-optimisation of the fits below it at a user's first call.
+njit_inline = numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
+
+
+
+def model_switch(stub, full, zero_moment) -> None:
+    """Compile ``stub(full_state, pack, W, x, u)`` as ``full(pack, W, x, u)`` or ``zero_moment(...)``.
+
+    ``stub`` is the plain-Python form (it runs as written under ``NUMBA_DISABLE_JIT``).
+    In compiled code a literal ``full_state`` (a kernel's own ``True``/``False``, passed
+    down as an argument) selects one function while typing, so a kernel for one model
+    compiles that model's fits only; a run-time flag compiles both and branches. The
+    selection is typed into its caller (no compiled level of its own).
+
+    Args:
+        stub: the function to register: (model flag, aero pack, its work area, state, control).
+        full, zero_moment: the compiled functions of the full-state and zero-moment models.
+    """
+    @overload(stub, prefer_literal=True, inline="always", jit_options={"error_model": "numpy"})
+    def _typed(full_state, pack, W, x, u):
+        if isinstance(full_state, types.BooleanLiteral):
+            one = full if full_state.literal_value else zero_moment
+            return lambda full_state, pack, W, x, u: one(pack, W, x, u)
+        return lambda full_state, pack, W, x, u: (full(pack, W, x, u) if full_state
+                                                  else zero_moment(pack, W, x, u))
+
+
 #: what the same kernels raise where compiled code gives inf or NaN, when they run as Python
 #: (``NUMBA_DISABLE_JIT=1``): callers treat it as a fallback
 FLOAT_ERRORS = (ArithmeticError, ValueError)
 
-__all__ = ["FLOAT_ERRORS", "clear_stale_cache", "njit"]
+__all__ = ["FLOAT_ERRORS", "clear_stale_cache", "model_switch", "njit", "njit_inline"]

@@ -19,7 +19,7 @@ import math
 import numpy as np
 
 from hvtfc.kernels import KernelFallback
-from hvtfc.kernels._jit import FLOAT_ERRORS, njit
+from hvtfc.kernels._jit import FLOAT_ERRORS, njit, njit_inline
 from hvtfc.physics import atmosphere as _atm
 
 _H_BASE = np.ascontiguousarray(_atm._H_BASE_KM, dtype=np.float64)
@@ -67,7 +67,7 @@ def ratios_one(z, earth_radius_ft):
     return delta, temp / _T_SL_K
 
 
-@njit
+@njit_inline
 def dratios_one(z, delta, phi, earth_radius_ft):
     """dδ/dz and dφ/dz [1/ft] at one altitude z [ft], given δ and φ there."""
     r = earth_radius_ft

@@ -22,7 +22,7 @@ import numpy as np
 
 from hvtfc.errors import DomainError, InputError
 from hvtfc.kernels import KernelFallback
-from hvtfc.kernels._jit import njit
+from hvtfc.kernels._jit import model_switch, njit, njit_inline
 from hvtfc.kernels.tfc_aero import full_jac_w, trimmed_jac_w, work
 
 # state indices (those of hvtfc.dynamics)
@@ -148,7 +148,26 @@ def combine_k(x, k1, k2, k3, k4, dt, out):
         out[i] = x[i] + sixth * (k1[i] + 2 * k2[i] + 2 * k3[i] + k4[i])
 
 
-@njit
+@njit_inline
+def _rows_full(pack, W, x, u):
+    return full_jac_w(pack, W, x[_IZ], x[_IV], x[_IALPHA], u)[0], x[_IQ]
+
+
+@njit_inline
+def _rows_zero_moment(pack, W, x, u):
+    return trimmed_jac_w(pack, W, x[_IZ], x[_IV], x[_IALPHA])[0], u
+
+
+def _jacobian_rows_of_state(full_state, pack, W, x, u):
+    """(ok, Q [rad/s]): the model's aero values and Jacobian rows at ``x``, ``u`` into ``W`` (a
+    literal ``full_state`` compiles one model's fits only: :func:`~hvtfc.kernels._jit.model_switch`)."""
+    return _rows_full(pack, W, x, u) if full_state else _rows_zero_moment(pack, W, x, u)
+
+
+model_switch(_jacobian_rows_of_state, _rows_full, _rows_zero_moment)
+
+
+@njit_inline
 def tfc_field_w(pack, W, full_state, m, iyy, g, x, u, f, fx, fu):
     """ẋ, ∂ẋ/∂x, ∂ẋ/∂u of eq. 2.1 (``full_state``) or 2.23 with the Mach TFC model ``pack``
     (work area ``W`` of :func:`~hvtfc.kernels.tfc_aero.work`), into f, fx, fu.
@@ -158,12 +177,7 @@ def tfc_field_w(pack, W, full_state, m, iyy, g, x, u, f, fx, fu):
     """
     fx[:, :] = 0.0
     fu[:, :] = 0.0
-    if full_state:
-        ok = full_jac_w(pack, W, x[_IZ], x[_IV], x[_IALPHA], u)[0]
-        q = x[_IQ]
-    else:
-        ok = trimmed_jac_w(pack, W, x[_IZ], x[_IV], x[_IALPHA])[0]
-        q = u
+    ok, q = _jacobian_rows_of_state(full_state, pack, W, x, u)
     if not ok:
         return False
     lift, drag = W[0], W[1]  # the values, then the Jacobian rows (4 each) from W[4]
@@ -202,7 +216,7 @@ def tfc_field_w(pack, W, full_state, m, iyy, g, x, u, f, fx, fu):
     return True
 
 
-@njit
+@njit_inline
 def _chain_into(fx, fu, kx, ku, cdt, nkx, nku):
     """(f_x (I + c dt kx), f_x c dt ku + f_u) into ``nkx``, ``nku``: one stage's Jacobians from the previous stage's."""
     n = fx.shape[0]

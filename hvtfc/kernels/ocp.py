@@ -29,16 +29,18 @@ one control per node.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
+from typing import NamedTuple
 
 import numpy as np
 
-from hvtfc.kernels._jit import njit
+from hvtfc.kernels._jit import njit, njit_inline
 from hvtfc.kernels.dynamics import combine_k, rk4_work, tfc_rk4_into
 from hvtfc.kernels.tfc_aero import work
 from hvtfc.kernels.trajectory import inside_k, tfc_rates_w
 
 
-@njit
+@njit_inline
 def rk4_values_into(pack, W, full_state, m, iyy, g, x, u, dt, xn, k1, k2, k3, k4, xs):
     """One RK4 step of ``dt`` from ``x`` with ``u`` held, into ``xn``; work arrays ``k1..k4``, ``xs`` ``(n,)``.
 
@@ -66,7 +68,7 @@ def rk4_values_into(pack, W, full_state, m, iyy, g, x, u, dt, xn, k1, k2, k3, k4
     return True
 
 
-@njit
+@njit_inline
 def feedback_rollout_k(pack, full_state, m, iyy, g, dt, X, U, ku, Ku, step, Xn, Un):
     """The forward pass of one line-search trial; returns the nodes completed (``K`` for all).
 
@@ -97,7 +99,7 @@ def feedback_rollout_k(pack, full_state, m, iyy, g, dt, X, U, ku, Ku, step, Xn, 
     return K
 
 
-@njit
+@njit_inline
 def rk4_batch_k(pack, full_state, m, iyy, g, dt, X, U, Xn):
     """The RK4 step at every row of ``X`` ``(R, n)`` with ``U`` ``(R, 1)``, into ``Xn``; returns ok (all rows)."""
     R, n = X.shape
@@ -111,7 +113,7 @@ def rk4_batch_k(pack, full_state, m, iyy, g, dt, X, U, Xn):
     return True
 
 
-@njit
+@njit_inline
 def rk4_jac_batch_k(pack, full_state, m, iyy, g, dt, X, U, Xn, Fx, Fu):
     """The RK4 step and its Jacobians ``Fx`` ``(R, n, n)``, ``Fu`` ``(R, n, 1)`` at every row; returns ok."""
     R = X.shape[0]
@@ -171,6 +173,60 @@ def rk4_hess_fd_batch_k(pack, full_state, m, iyy, g, dt, X, U, rel, H):
     return True
 
 
+# One entry point per model, called from Python: each hands its model down as a literal, so
+# the first solve of a zero-moment problem compiles no full-state fit, and the other way round
+# (:func:`hvtfc.kernels._jit.model_switch`). Arguments: those above without ``full_state``.
+@njit
+def feedback_rollout_zero_moment_k(pack, m, iyy, g, dt, X, U, ku, Ku, step, Xn, Un):
+    """:func:`feedback_rollout_k` of the zero-moment model."""
+    return feedback_rollout_k(pack, False, m, iyy, g, dt, X, U, ku, Ku, step, Xn, Un)
+
+
+@njit
+def feedback_rollout_full_k(pack, m, iyy, g, dt, X, U, ku, Ku, step, Xn, Un):
+    """:func:`feedback_rollout_k` of the full-state model."""
+    return feedback_rollout_k(pack, True, m, iyy, g, dt, X, U, ku, Ku, step, Xn, Un)
+
+
+@njit
+def rk4_batch_zero_moment_k(pack, m, iyy, g, dt, X, U, Xn):
+    """:func:`rk4_batch_k` of the zero-moment model."""
+    return rk4_batch_k(pack, False, m, iyy, g, dt, X, U, Xn)
+
+
+@njit
+def rk4_batch_full_k(pack, m, iyy, g, dt, X, U, Xn):
+    """:func:`rk4_batch_k` of the full-state model."""
+    return rk4_batch_k(pack, True, m, iyy, g, dt, X, U, Xn)
+
+
+@njit
+def rk4_jac_batch_zero_moment_k(pack, m, iyy, g, dt, X, U, Xn, Fx, Fu):
+    """:func:`rk4_jac_batch_k` of the zero-moment model."""
+    return rk4_jac_batch_k(pack, False, m, iyy, g, dt, X, U, Xn, Fx, Fu)
+
+
+@njit
+def rk4_jac_batch_full_k(pack, m, iyy, g, dt, X, U, Xn, Fx, Fu):
+    """:func:`rk4_jac_batch_k` of the full-state model."""
+    return rk4_jac_batch_k(pack, True, m, iyy, g, dt, X, U, Xn, Fx, Fu)
+
+
+class ModelKernels(NamedTuple):
+    """The per-model entry points of one equation of motion: (rollout, step, jacobians)."""
+
+    rollout: Callable
+    step: Callable
+    jacobians: Callable
+
+
+#: the entry points by ``full_state``
+BY_MODEL = {
+    False: ModelKernels(feedback_rollout_zero_moment_k, rk4_batch_zero_moment_k, rk4_jac_batch_zero_moment_k),
+    True: ModelKernels(feedback_rollout_full_k, rk4_batch_full_k, rk4_jac_batch_full_k),
+}
+
+
 @njit
 def inside_limits_k(lim, atm, full_state, X, U):
     """Whether every node of ``X`` ``(K + 1, n)`` is inside the limits ``lim``, node ``r`` with control
@@ -184,4 +240,19 @@ def inside_limits_k(lim, atm, full_state, X, U):
     return True
 
 
-__all__ = ["feedback_rollout_k", "inside_limits_k", "rk4_batch_k", "rk4_hess_fd_batch_k", "rk4_jac_batch_k", "rk4_values_into"]
+__all__ = [
+    "BY_MODEL",
+    "ModelKernels",
+    "feedback_rollout_full_k",
+    "feedback_rollout_k",
+    "feedback_rollout_zero_moment_k",
+    "inside_limits_k",
+    "rk4_batch_full_k",
+    "rk4_batch_k",
+    "rk4_batch_zero_moment_k",
+    "rk4_hess_fd_batch_k",
+    "rk4_jac_batch_full_k",
+    "rk4_jac_batch_k",
+    "rk4_jac_batch_zero_moment_k",
+    "rk4_values_into",
+]

@@ -22,10 +22,10 @@ import math
 
 import numpy as np
 
-from hvtfc.kernels._jit import njit
+from hvtfc.kernels._jit import njit, njit_inline
 
 
-@njit
+@njit_inline
 def _positive_definite(h, lfac):
     """Cholesky of the lower triangle of ``h`` into ``lfac``; False at a pivot not > 0 (or NaN)."""
     m = h.shape[0]
@@ -45,7 +45,7 @@ def _positive_definite(h, lfac):
     return True
 
 
-@njit
+@njit_inline
 def _solve(h, rhs):
     """``h X = rhs`` in place of ``rhs`` (and ``h``) by Gaussian elimination with partial pivoting."""
     m, nc = rhs.shape
@@ -73,7 +73,7 @@ def _solve(h, rhs):
             rhs[i, c] = s / h[i, i]
 
 
-@njit
+@njit_inline
 def _q_terms(qz, qzz, fz, fzz, has_fzz, vx, vxx, tmp):
     """Q_z, Q_zz of one node into ``qz``, ``qzz`` (already holding q_z, q_zz); ``tmp`` (n, nz)."""
     n, nz = fz.shape
@@ -99,7 +99,7 @@ def _q_terms(qz, qzz, fz, fzz, has_fzz, vx, vxx, tmp):
             qzz[i, j] += s
 
 
-@njit
+@njit_inline
 def _value_update(qz, qzz, kk, kmat, n, vx, vxx):
     """V_x, V_xx of the node before, from its Q terms and gains (the symmetrised V_xx)."""
     m = kk.size

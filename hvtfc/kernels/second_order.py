@@ -27,7 +27,7 @@ import math
 
 import numpy as np
 
-from hvtfc.kernels._jit import njit
+from hvtfc.kernels._jit import njit, njit_inline
 from hvtfc.kernels.tfc_aero import trimmed_forces_second_w, work
 
 # aero partials (z, v, α) as positions in w = (x, z, θ, α, v, Q), and the Hessian entries of
@@ -36,7 +36,7 @@ _AERO_W = (1, 4, 3)
 _PAIRS = ((1, 1), (1, 4), (1, 3), (4, 4), (4, 3), (3, 3))
 
 
-@njit
+@njit_inline
 def _less_force_hessian(M, A, row, m):
     """``M −= ∂²F/∂w² / m`` for force ``row`` of ``A`` (0 lift, 1 drag), its six (z, v, α) entries placed at w."""
     for k in range(6):
@@ -46,7 +46,7 @@ def _less_force_hessian(M, A, row, m):
             M[b, a] -= A[row, 4 + k] / m
 
 
-@njit
+@njit_inline
 def zero_moment_second_w(pack, W, A, da, dda, m, g, y, u, f, J, H):
     """The rates ``f`` ``(5,)``, their partials ``J`` ``(5, 6)`` and second partials ``H`` ``(5, 6, 6)``
     over ``w = (x, z, θ, α, v, Q)`` at state ``y`` and pitch rate ``u``; returns ok.

@@ -24,7 +24,7 @@ import math
 import numpy as np
 
 from hvtfc.kernels import KernelFallback
-from hvtfc.kernels._jit import FLOAT_ERRORS, njit
+from hvtfc.kernels._jit import FLOAT_ERRORS, njit, njit_inline
 
 
 def point_axes(domains: np.ndarray, basis, slack: float) -> np.ndarray:
@@ -42,7 +42,7 @@ def point_axes(domains: np.ndarray, basis, slack: float) -> np.ndarray:
     return np.array(out, dtype=np.float64).reshape(-1, 5)
 
 
-@njit
+@njit_inline
 def legendre_flat(z, n, order, out, base, stride):
     """``out[base + m·stride + k]`` = d^m P_k/dz^m at one z for k < n, m ≤ order (the array path's recurrences)."""
     out[base] = 1.0
@@ -131,18 +131,18 @@ def fit_work_size(basis, n_out: int) -> int:
     return d + n_out * (1 + d + d * d) + 3 * d * nmax + 4 * kmax + 2 * kmax * s
 
 
-@njit
+@njit_inline
 def _ids_get(W, o_ids, kmax, c, a, k):
     return int(W[o_ids + (2 * c + a) * kmax + k])
 
 
-@njit
+@njit_inline
 def _ids_set(W, o_ids, kmax, c, k, a, b):
     W[o_ids + 2 * c * kmax + k] = a
     W[o_ids + (2 * c + 1) * kmax + k] = b
 
 
-@njit
+@njit_inline
 def _first_axis(xi, rows, buf, n0, size, nmax, order):
     """The first input's contraction: one pass over ξ for every order up to ``order``, into ``buf``."""
     for t in range((order + 1) * size):
@@ -166,7 +166,7 @@ def _first_axis(xi, rows, buf, n0, size, nmax, order):
                     buf[off + s] += r * xi[base + s]
 
 
-@njit
+@njit_inline
 def _next_axis(rows, buf, W, o_ids, kmax, ks, j, n, size, nmax, order, k_now, cur):
     """Input ``j``'s contraction of the ``k_now`` partial tensors in buffer ``cur`` into the other; returns their new count."""
     nxt = 1 - cur

@@ -31,7 +31,7 @@ import math
 
 import numpy as np
 
-from hvtfc.kernels._jit import njit
+from hvtfc.kernels._jit import njit, njit_inline
 from hvtfc.kernels.atmosphere import freestream_derivs_k, freestream_k, freestream_second_k
 from hvtfc.kernels.tfc import fit_eval, fit_work_size
 
@@ -88,22 +88,25 @@ def work(pack):
     return np.empty(int(pack[_N_INTS + 7]))
 
 
-@njit
+@njit_inline
 def _fit(pack, W, f, order):
     """Fit ``f`` (0 full, 1 temperature, 2 trimmed) at the point in its work area; returns (ok, values offset)."""
     at = _N_INTS + 8 + 5 * f
     d, n_out, w0 = int(pack[at]), int(pack[at + 1]), int(pack[at + 4])
-    ok = fit_eval(pack, int(pack[at + 2]), pack, int(pack[at + 3]), d, n_out, pack[13 + f] != 0.0, order, W, w0)
+    # int(order): a run-time order, so fit_eval compiles once, not once per order its callers pass
+    # (its order branches sit outside the loops over ξ; measured: the same speed, 3 s less compile)
+    ok = fit_eval(pack, int(pack[at + 2]), pack, int(pack[at + 3]), d, n_out, pack[13 + f] != 0.0, int(order),
+                  W, w0)
     return ok, w0 + d, d
 
 
-@njit
+@njit_inline
 def _x_at(pack, f):
     """Offset of fit ``f``'s input point in the work area."""
     return int(pack[_N_INTS + 8 + 5 * f + 4])
 
 
-@njit
+@njit_inline
 def _t_ratio(W, o_val, ints_at, pack, smooth):
     iu, il, ism = int(pack[ints_at]), int(pack[ints_at + 1]), int(pack[ints_at + 2])
     if smooth:
@@ -258,7 +261,7 @@ def trimmed_jac_w(pack, W, z, v, alpha):
     return True, mach
 
 
-@njit
+@njit_inline
 def trimmed_forces_second_w(pack, W, z, v, alpha, out):
     """Lift and drag [lbf/ft] of the trimmed fit with their first and second partials over (z, v, α); returns ok.
 

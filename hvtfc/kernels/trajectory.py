@@ -20,7 +20,7 @@ import math
 
 import numpy as np
 
-from hvtfc.kernels._jit import njit
+from hvtfc.kernels._jit import model_switch, njit, njit_inline
 from hvtfc.kernels.atmosphere import ratios_one
 from hvtfc.kernels.dynamics import combine_k
 from hvtfc.kernels.tfc_aero import atmosphere_of, point_full_w, point_trimmed_w, work
@@ -71,15 +71,31 @@ def tfc_rates_k(pack, full_state, m, iyy, g, x, u, xdot):
     return tfc_rates_w(pack, work(pack), full_state, m, iyy, g, x, u, xdot)
 
 
+@njit_inline
+def _aero_full(pack, W, x, u):
+    ok, lift, drag, mom, t_max, mach = point_full_w(pack, W, x[1], x[4], x[3], u)
+    return ok, lift, drag, mom, u, x[5], t_max, mach
+
+
+@njit_inline
+def _aero_zero_moment(pack, W, x, u):
+    ok, lift, drag, elevon, t_max, mach = point_trimmed_w(pack, W, x[1], x[4], x[3])
+    return ok, lift, drag, 0.0, elevon, u, t_max, mach
+
+
+def _aero_of_state(full_state, pack, W, x, u):
+    """(ok, lift, drag, moment, δe, Q, T_max, Mach) at state ``x`` with control ``u`` (a literal
+    ``full_state`` compiles one model's fits only: :func:`~hvtfc.kernels._jit.model_switch`)."""
+    return _aero_full(pack, W, x, u) if full_state else _aero_zero_moment(pack, W, x, u)
+
+
+model_switch(_aero_of_state, _aero_full, _aero_zero_moment)
+
+
 @njit
 def tfc_rates_w(pack, W, full_state, m, iyy, g, x, u, xdot):
     """:func:`tfc_rates_k` in the work area ``W`` (:func:`~hvtfc.kernels.tfc_aero.work`)."""
-    if full_state:
-        ok, lift, drag, mom, t_max, mach = point_full_w(pack, W, x[1], x[4], x[3], u)
-        elevon, q = u, x[5]
-    else:
-        ok, lift, drag, elevon, t_max, mach = point_trimmed_w(pack, W, x[1], x[4], x[3])
-        mom, q = 0.0, u
+    ok, lift, drag, mom, elevon, q, t_max, mach = _aero_of_state(full_state, pack, W, x, u)
     if not ok:
         return False, elevon, t_max, mach
     v, gam = x[4], x[2] - x[3]

@@ -15,6 +15,24 @@ import time
 import numpy as np
 
 
+def _model_cases(ocp, pack, x5):
+    """The per-model entry points of :mod:`hvtfc.kernels.ocp` (zero-moment, then full-state)."""
+    out = []
+    for full, x, m_iyy in ((False, x5, (10.0, 0.0)), (True, np.append(x5, 0.0), (10.0, 1e5))):
+        n, tag, k = x.size, "full" if full else "zero_moment", ocp.BY_MODEL[full]
+        head = (pack, *m_iyy, 32.174, 0.5)
+        out += [
+            (f"ocp.feedback_rollout_{tag}_k", k.rollout,
+             (*head, np.tile(x, (3, 1)), np.zeros((2, 1)), np.zeros((2, 1)), np.zeros((2, 1, n)), 1.0,
+              np.zeros((3, n)), np.zeros((2, 1)))),
+            (f"ocp.rk4_batch_{tag}_k", k.step, (*head, np.tile(x, (2, 1)), np.zeros((2, 1)), np.zeros((2, n)))),
+            (f"ocp.rk4_jac_batch_{tag}_k", k.jacobians,
+             (*head, np.tile(x, (2, 1)), np.zeros((2, 1)), np.zeros((2, n)), np.zeros((2, n, n)),
+              np.zeros((2, n, 1)))),
+        ]
+    return out
+
+
 def _cases():
     """(name, kernel, args) of every compiled entry point, on small synthetic inputs."""
     from hvtfc.kernels import (
@@ -66,14 +84,7 @@ def _cases():
         ("riccati.sweep_k", riccati.sweep_k,
          (np.zeros((2, 6)), np.tile(np.eye(6), (2, 1, 1)), np.tile(np.eye(5, 6), (2, 1, 1)), np.zeros((1, 5, 36)),
           False, np.zeros(5), np.eye(5), 0.0, np.zeros((2, 1)), np.zeros((2, 1, 5)))),
-        ("ocp.feedback_rollout_k", ocp.feedback_rollout_k,
-         (pack, False, 10.0, 0.0, 32.174, 0.5, np.tile(x, (3, 1)), np.zeros((2, 1)), np.zeros((2, 1)),
-          np.zeros((2, 1, 5)), 1.0, np.zeros((3, 5)), np.zeros((2, 1)))),
-        ("ocp.rk4_batch_k", ocp.rk4_batch_k,
-         (pack, False, 10.0, 0.0, 32.174, 0.5, np.tile(x, (2, 1)), np.zeros((2, 1)), np.zeros((2, 5)))),
-        ("ocp.rk4_jac_batch_k", ocp.rk4_jac_batch_k,
-         (pack, False, 10.0, 0.0, 32.174, 0.5, np.tile(x, (2, 1)), np.zeros((2, 1)), np.zeros((2, 5)),
-          np.zeros((2, 5, 5)), np.zeros((2, 5, 1)))),
+        *_model_cases(ocp, pack, x),
         ("ocp.rk4_hess_fd_batch_k", ocp.rk4_hess_fd_batch_k,
          (pack, False, 10.0, 0.0, 32.174, 0.5, np.tile(x, (2, 1)), np.zeros((2, 1)), 6e-6, np.zeros((2, 5, 6, 6)))),
         ("second_order.zero_moment_rk4_second_batch_k", second_order.zero_moment_rk4_second_batch_k,

@@ -25,13 +25,7 @@ from hvtfc.aero.surrogate import MachTFCAero
 from hvtfc.dynamics.models import Dynamics, FullState, ZeroMoment
 from hvtfc.kernels._jit import FLOAT_ERRORS
 from hvtfc.kernels.atmosphere import atmosphere_params
-from hvtfc.kernels.ocp import (
-    feedback_rollout_k,
-    inside_limits_k,
-    rk4_batch_k,
-    rk4_hess_fd_batch_k,
-    rk4_jac_batch_k,
-)
+from hvtfc.kernels.ocp import BY_MODEL, inside_limits_k, rk4_hess_fd_batch_k
 from hvtfc.kernels.second_order import zero_moment_rk4_second_batch_k
 from hvtfc.kernels.tfc_aero import trimmed_t_max_batch_k
 from hvtfc.kernels.trajectory import limits_array
@@ -62,6 +56,8 @@ class CompiledStep:
         self.exact_second = bool(exact_second) and not self.full
         self._args = (dyn.aero.forces_pack(), self.full, float(dyn.mass),
                       float(dyn.iyy) if self.full else 0.0, float(dyn.g), self.dt)
+        self._kernels = BY_MODEL[self.full]  # the model's own entry points take the rest of _args
+        self._model_args = self._args[:1] + self._args[2:]
         self._atm = atmosphere_params(dyn.aero.atmosphere)
         self._lims = limits_array(dyn.limits, self.full)
 
@@ -82,7 +78,7 @@ class CompiledStep:
         """``x⁺`` ``(R, n)`` at rows ``X`` ``(R, n)`` [state units], ``U`` ``(R, 1)`` [control unit]."""
         X, U = _rows(X, U)
         Xn = np.empty_like(X)
-        if _run(rk4_batch_k, *self._args, X, U, Xn):
+        if _run(self._kernels.step, *self._model_args, X, U, Xn):
             return Xn
         return self.dyn.rk4_step(X, U, self.dt)
 
@@ -91,7 +87,7 @@ class CompiledStep:
         X, U = _rows(X, U)
         R, n = X.shape
         Xn, Fx, Fu = np.empty_like(X), np.empty((R, n, n)), np.empty((R, n, 1))
-        if _run(rk4_jac_batch_k, *self._args, X, U, Xn, Fx, Fu):
+        if _run(self._kernels.jacobians, *self._model_args, X, U, Xn, Fx, Fu):
             return Fx, Fu
         return self.dyn.rk4_step(X, U, self.dt, jacobian=True)[1:]
 
@@ -141,7 +137,7 @@ class CompiledStep:
             Un: trial controls ``(K, 1)``, written.
         """
         try:
-            return int(feedback_rollout_k(*self._args, X, U, ku, Ku, float(step), Xn, Un))
+            return int(self._kernels.rollout(*self._model_args, X, U, ku, Ku, float(step), Xn, Un))
         except FLOAT_ERRORS:
             return 0
 
@@ -179,9 +175,11 @@ def trimmed_t_max(aero, z, v, alpha) -> tuple[np.ndarray, np.ndarray] | None:
 
 
 def _rows(X, U):
+    """C-contiguous, writable float rows: a read-only array (the problem's frozen x0) would make
+    numba compile a second copy of every kernel it reaches, about 2 s of a new user's first solve."""
     X = np.ascontiguousarray(X, dtype=np.float64)
     U = np.ascontiguousarray(U, dtype=np.float64).reshape(X.shape[0], 1)
-    return X, U
+    return (X if X.flags.writeable else X.copy()), (U if U.flags.writeable else U.copy())
 
 
 def _run(kernel, *args) -> bool:

@@ -167,6 +167,11 @@ def test_the_feedback_rollout_is_the_node_by_node_loop(cfg, tfc_aero, number):
 def test_a_completed_rollout_answers_the_next_state_step_bit_for_bit(cfg, tfc_aero, monkeypatch):
     """After the problem's rollout of every node, its dynamics at (Xn[:-1], Un) is Xn[1:] exactly (the
     batch kernel's own numbers), answered without stepping again."""
+    from hvtfc.ocp import compiled
+
+    stepped = []
+    zm = compiled.BY_MODEL[False]  # count the batch steps of the problem's compiled step
+    monkeypatch.setitem(compiled.BY_MODEL, False, zm._replace(step=lambda *a: stepped.append(1) or zm.step(*a)))
     ocp = build_ocp(2, cfg, tfc_aero)
     pb, K = ocp.problem, ocp.problem.N - 1
     rng = np.random.default_rng(11)
@@ -180,11 +185,7 @@ def test_a_completed_rollout_answers_the_next_state_step_bit_for_bit(cfg, tfc_ae
     assert pb.feedback_rollout(X, U, ku, Ku, 0.5, Xn, Un) == K
     fresh = CompiledStep.for_model(ocp.dynamics, ocp.dt)  # no memo: it steps
     want = fresh.step(Xn[:-1], Un)
-    from hvtfc.ocp import compiled
-
-    stepped = []
-    batch = compiled.rk4_batch_k
-    monkeypatch.setattr(compiled, "rk4_batch_k", lambda *a: stepped.append(1) or batch(*a))
+    stepped.clear()
     nodes = np.arange(K)
     got = pb.dynamics(Xn[:-1], Un, nodes)
     assert not stepped  # answered from the rollout
