@@ -15,7 +15,9 @@ Rows (ratio = array path on one point / compiled kernel, both called from Python
   T_max); baseline ``panel_method`` on one-element arrays. Target 5 µs.
 - ``kernels-compile-cold`` / ``kernels-compile-warm``: every kernel's first
   call (:func:`hvtfc.kernels.warmup.compile_all`) in a fresh process with an
-  empty numba cache, then again with that cache warm. Target 30 s cold.
+  empty numba cache, then again with that cache warm (what a CI machine or a
+  new install pays for everything; no target: the 30 s of a user's first call
+  is the ``cold-start`` row of :mod:`benchmarks.bench_scaling`).
 """
 
 from __future__ import annotations
@@ -117,7 +119,7 @@ def _compile_rows():
             res = json.loads(proc.stdout)
             slowest = max(res["kernels"], key=res["kernels"].get)
             out.append(row(f"first call of every kernel, {label} numba cache (slowest: {slowest})",
-                           res["total"], None, None, 30.0 if label == "cold" else 5.0,
+                           res["total"], None, None, None if label == "cold" else 5.0,
                            id=f"kernels-compile-{label}", kernels=res["kernels"]))
     return out
 
