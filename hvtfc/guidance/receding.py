@@ -32,6 +32,10 @@ The problem itself comes from a *planner* (the thesis's OCPs are one,
   are from the model's;
 - optionally ``warm_feedback``: true to start each warm attempt from the
   previous plan's feedback policy (:func:`~hvtfc.guidance.warm.warm_solve`);
+- optionally ``rezoned(res) -> (Problem, Options) | None``: for a re-plan
+  that failed every attempt, its problem rebuilt for its last iterate
+  ``res`` (e.g. with the zone nodes of that iterate's own trajectory), to be
+  solved once more from ``res``'s controls; None to stop;
 - optionally ``replanned(ok)``: called after every re-plan that ran its
   attempts (not one that raised) with whether it converged, e.g. to skip a
   cold start right after one that failed them all.
@@ -159,11 +163,38 @@ def _attempts(planner, x, j: int, guess: Plan, barrier_floor: float):
     return res, iterations, fallback
 
 
+def _resolve_zones(planner, res, iterations: int, barrier_floor: float):
+    """A failed ``res`` solved again while the planner's ``rezoned(res)`` gives its problem with other node sets.
+
+    Each re-solve starts from ``res``'s controls alone (new constraint nodes may start
+    violated: the duals start afresh) at the larger of ``barrier_floor`` and
+    ``REZONE_BARRIER``, and stops at the first that converges. A converged re-plan is
+    not solved again (measured in 200 cases: re-solving those too cost 22 % more time
+    for one more success, re-solving the failed ones 4 % for two). Returns (the
+    result, the iterations of every solve).
+    """
+    rezoned = getattr(planner, "rezoned", None)
+    while rezoned is not None and not res.converged and np.all(np.isfinite(res.U)):
+        again = rezoned(res)
+        if again is None:
+            break
+        problem, options = again
+        res = dpip.solve(problem, None, options,
+                         warm=dpip.WarmStart(U=res.U.copy(), mu=max(barrier_floor, REZONE_BARRIER)))
+        iterations += int(res.iterations)
+    return res, iterations
+
+
+#: the barrier a re-solve with changed zone node sets starts from at least [-]
+REZONE_BARRIER = 1e-5
+
+
 def _replan(planner, x, j: int, guess: Plan, barrier_floor: float, fl: Flight) -> Plan:
     """One re-plan from state ``x`` at node ``j``; a failed one keeps flying ``guess`` (the last good plan)."""
     t0 = time.perf_counter()
     try:
         res, iterations, fallback = _attempts(planner, x, j, guess, barrier_floor)
+        res, iterations = _resolve_zones(planner, res, iterations, barrier_floor)
     except (HvtfcError, FloatingPointError, np.linalg.LinAlgError) as exc:
         # the shifted plan's own flight from x leaves the model's domain, or a trial of the
         # solve produced values the model refuses: fly the shifted previous plan

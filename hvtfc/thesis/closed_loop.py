@@ -135,6 +135,8 @@ class OCPPlanner:
         self.full_state_plant = plant_model == "full-state" or self.number == 1
         self.force_factors = [1.0, 1.0]  # the estimated truth/model lift and drag factors [-]
         self._cold = None  # the last problem's cold start (its controls and options)
+        self._last = None  # the last re-plan's (x0, start, targets, zones)
+        self._resolves = 0  # its re-solves with other zones (rezoned)
         self.fallbacks = 0  # re-plans of this flight that needed the fallback
         self.warm_feedback = bool(cfg.closed_loop.warm_feedback)  # warm starts follow the previous plan's policy
         self._ocp0 = build_ocp(self.number, cfg, self.aero, zones=payload.zones)
@@ -227,13 +229,46 @@ class OCPPlanner:
         ``closed_loop.full_hessian_after`` re-plans of the flight needed the fallback (a hard case:
         Gauss–Newton would crawl to its iteration limit every time).
         """
-        cfg = self._config_from(x0, start)
         zones = zone_masks(self.cfg, guess.X[:, IX]) if self.number == 2 else None
+        c = self.cfg.closed_loop
+        tgt = self.replan_targets(x0, start, guess) if self.number != 1 and c.terminal_weight > 0.0 else None
+        self._last = (np.array(x0, dtype=float), start, tgt, zones)
+        self._resolves = 0
+        return self._build(x0, start, tgt, zones)
+
+    def rezoned(self, res):
+        """The last re-plan's problem again with the zone node sets of ``res``'s own trajectory, or None.
+
+        Args:
+            res: a DPIP result of the problem :meth:`problem` built last.
+
+        OCP 2's zones cover the nodes whose downrange x lies in a zone's band. A re-plan takes them
+        from the previous plan's x, but the vehicle flies faster or slower than that plan: a node
+        can then be held below a zone's ceiling short of the zone (a constraint the re-plan may not
+        be able to meet: it fails), or left free inside it. :mod:`~hvtfc.guidance.receding` asks
+        after a re-plan that failed every attempt. None when ``res``'s zones are the ones it
+        was solved with (or for OCP 1 and 3, which have no zones), or after ``closed_loop.zone_resolves``
+        calls for this re-plan; otherwise (problem, options) with ``res``'s zones, the same state,
+        targets and settings, to be solved once more.
+        """
+        if (self.number != 2 or self._last is None or self._resolves >= self.cfg.closed_loop.zone_resolves
+                or not np.all(np.isfinite(res.X))):
+            return None
+        x0, start, tgt, zones = self._last
+        new = zone_masks(self.cfg, res.X[:, IX])
+        if np.array_equal(new, zones):
+            return None
+        self._last = (x0, start, tgt, new)
+        self._resolves += 1
+        return self._build(x0, start, tgt, new)
+
+    def _build(self, x0, start: int, tgt, zones):
+        """(problem, options) of the re-plan from ``x0`` at ``start`` with targets ``tgt`` and ``zones``."""
+        cfg = self._config_from(x0, start)
         ocp = build_ocp(self.number, cfg, self.guidance_aero(), zones=zones)
         problem = ocp.problem
         c = self.cfg.closed_loop
-        if self.number != 1 and c.terminal_weight > 0.0:
-            tgt = self.replan_targets(x0, start, guess)
+        if tgt is not None:
             lf, lg, lh = _terminal_penalty(c.terminal_weight, tgt, c.terminal_scale_ft,
                                            c.terminal_scale_fps, self.n)
             problem = dataclasses.replace(problem, terminal_cost=lf, terminal_cost_grad=lg,

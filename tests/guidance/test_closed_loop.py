@@ -283,3 +283,38 @@ def test_no_cold_start_right_after_a_failed_re_plan(ocp2_payload):
     always.replanned(False)
     always.problem(nominal.X[1], 1, nominal.shifted(1))
     assert always.cold_start() is not None
+
+def test_a_re_plan_is_solved_again_with_its_own_trajectory_zones(ocp2_payload):
+    """A re-plan takes OCP 2's zone nodes from the previous plan's downrange positions. With that plan
+    one node ahead of the vehicle (a slower truth), the node before zone 2 is held below its ceiling;
+    ``rezoned`` rebuilds the problem with the zones of the solve's own trajectory, whose solve is then
+    settled (its zones are its own), and with ``zone_resolves = 0`` it rebuilds nothing."""
+    from hvtfc.ocp import dpip
+    from hvtfc.thesis.zones import zone_masks
+
+    p = _planner(ocp2_payload, 0.0)
+    cfg, nominal = ocp2_payload.cfg, ocp2_payload.nominal
+    entry = int(np.argmax(nominal.X[:, IX] >= cfg.ocp2.below_x[0]))
+    j = entry - 30
+    guess = nominal.shifted(j)
+    spacing = float(guess.X[entry - j, IX] - guess.X[entry - j - 1, IX])
+    ahead = dataclasses.replace(guess, X=guess.X + np.array([spacing, 0.0, 0.0, 0.0, 0.0]))
+    assert not np.array_equal(zone_masks(cfg, ahead.X[:, IX]), zone_masks(cfg, guess.X[:, IX]))
+    problem, opts = p.problem(nominal.X[j], j, ahead)
+    first = dpip.solve(problem, guess.U, opts)
+    assert not np.array_equal(zone_masks(cfg, first.X[:, IX]), zone_masks(cfg, ahead.X[:, IX]))
+    again = p.rezoned(first)
+    assert again is not None
+    fixed = dpip.solve(again[0], None, again[1], warm=dpip.WarmStart(U=first.U.copy(), mu=1e-5))
+    assert fixed.converged, fixed.message
+    assert p.rezoned(fixed) is None  # settled: its zones are its own trajectory's
+    # the first solve holds the node before the zone at its ceiling (measured 49,999.997 ft, cost
+    # 0.0173); free of that node, the re-solve passes it 600 ft higher at a third of the cost
+    before, ceiling = entry - j - 1, cfg.ocp2.below_z
+    assert first.converged and first.X[before, IZ] <= ceiling + 0.01
+    assert fixed.X[before, IZ] > ceiling + 300.0
+    assert fixed.cost < 0.5 * first.cost
+    cl = dataclasses.replace(cfg.closed_loop, zone_resolves=0)
+    never = _planner(dataclasses.replace(ocp2_payload, cfg=dataclasses.replace(cfg, closed_loop=cl)), 0.0)
+    never.problem(nominal.X[j], j, ahead)
+    assert never.rezoned(first) is None

@@ -216,3 +216,61 @@ def test_a_replan_whose_warm_attempts_fail_is_solved_once_more_cold(monkeypatch)
     assert cold == [(0, 0.5, "cold"), (2, 0.5, "cold")]
     assert [c[:3] for c in calls] == [(0, "first", 0.0), (0, "fallback", 1e-3), (2, "first", 0.0), (2, "fallback", 1e-3)]
     np.testing.assert_array_equal(fl.controls[:, 0], [-5.0] * 4)
+
+
+class _ZonedPlanner(_Planner):
+    """Offers ``resolves`` rebuilt problems (attempt ``"rezoned"``) for failed re-plans."""
+
+    def __init__(self, resolves: int):
+        super().__init__(with_fallback=False)
+        self.asked, self.resolves = [], resolves
+
+    def rezoned(self, res):
+        self.asked.append(float(res.U[0, 0]))
+        if len(self.asked) > self.resolves:
+            return None
+        return SimpleNamespace(start=99, x0=0.0), SimpleNamespace(attempt="rezoned")
+
+
+def test_a_failed_replan_is_solved_again_with_the_planners_rezoned_problem(monkeypatch):
+    # node 2's warm attempt fails; the rezoned problem's solve (from the failed controls, at the
+    # barrier floor or REZONE_BARRIER) converges and is flown; a converged re-plan is never rezoned
+    solve, calls = _stub(lambda j, a: j != 2)
+    monkeypatch.setattr(receding, "warm_solve", solve)
+    resolves = []
+
+    def rezoned_solve(problem, U0, options, warm=None):
+        resolves.append((options.attempt, float(warm.U[0, 0]), warm.mu, U0))
+        p = _plan(2, 7.0)
+        return SimpleNamespace(X=p.X, U=p.U, s=p.s, y=p.y, mu=p.mu, converged=True, iterations=5,
+                               stop_reason="converged", history=SimpleNamespace(step=np.array([1.0])))
+
+    monkeypatch.setattr(receding.dpip, "solve", rezoned_solve)
+    planner = _ZonedPlanner(resolves=2)
+    fl = fly_closed_loop(planner, _Integrator(), np.array([0.0]), _plan(0, 0.0), 1, barrier_floor=1e-7)
+    assert planner.asked == [12.0]  # only the failed re-plan at node 2 (its control 10 + 2)
+    assert resolves == [("rezoned", 12.0, receding.REZONE_BARRIER, None)]
+    assert fl.replan_ok == [True, True, True, True]
+    assert fl.iterations[2] == 3 + 5
+    np.testing.assert_array_equal(fl.controls[:, 0], [10.0, 11.0, 7.0, 13.0])
+
+
+def test_rezoned_re_solves_stop_when_the_planner_offers_no_more(monkeypatch):
+    # every solve of node 1 fails: the planner's two rezoned problems are tried, then it says None
+    solve, _ = _stub(lambda j, a: j != 1)
+    monkeypatch.setattr(receding, "warm_solve", solve)
+    tried = []
+
+    def failing(problem, U0, options, warm=None):
+        tried.append(float(warm.U[0, 0]))
+        p = _plan(1, 20.0 + len(tried))
+        return SimpleNamespace(X=p.X, U=p.U, s=p.s, y=p.y, mu=p.mu, converged=False, iterations=4,
+                               stop_reason="iteration limit", history=SimpleNamespace(step=np.array([0.5])))
+
+    monkeypatch.setattr(receding.dpip, "solve", failing)
+    planner = _ZonedPlanner(resolves=2)
+    fl = fly_closed_loop(planner, _Integrator(), np.array([0.0]), _plan(0, 0.0), 1)
+    assert tried == [11.0, 21.0]  # each from the previous solve's controls
+    assert planner.asked == [11.0, 21.0, 22.0]
+    assert fl.replan_ok == [True, False, True, True] and fl.iterations[1] == 3 + 4 + 4
+    np.testing.assert_array_equal(fl.controls[:, 0], [10.0, 10.0, 12.0, 13.0])  # node 1 flies node 0's plan
