@@ -167,8 +167,8 @@ def _resolve_zones(planner, res, iterations: int, barrier_floor: float):
     """A failed ``res`` solved again while the planner's ``rezoned(res)`` gives its problem with other node sets.
 
     Each re-solve starts from ``res``'s controls alone (new constraint nodes may start
-    violated: the duals start afresh) at the larger of ``barrier_floor`` and
-    ``REZONE_BARRIER``, and stops at the first that converges. A converged re-plan is
+    violated: the duals start afresh) at the barrier ``barrier_floor`` (at least the KKT
+    tolerance), and they stop at the first that converges. A converged re-plan is
     not solved again (measured in 200 cases: re-solving those too cost 22 % more time
     for one more success, re-solving the failed ones 4 % for two). Returns (the
     result, the iterations of every solve).
@@ -180,13 +180,9 @@ def _resolve_zones(planner, res, iterations: int, barrier_floor: float):
             break
         problem, options = again
         res = dpip.solve(problem, None, options,
-                         warm=dpip.WarmStart(U=res.U.copy(), mu=max(barrier_floor, REZONE_BARRIER)))
+                         warm=dpip.WarmStart(U=res.U.copy(), mu=max(barrier_floor, options.kkt_tol)))
         iterations += int(res.iterations)
     return res, iterations
-
-
-#: the barrier a re-solve with changed zone node sets starts from at least [-]
-REZONE_BARRIER = 1e-5
 
 
 def _replan(planner, x, j: int, guess: Plan, barrier_floor: float, fl: Flight) -> Plan:

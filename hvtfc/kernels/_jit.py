@@ -66,7 +66,6 @@ njit = numba.njit(cache=True, nogil=True, error_model="numpy")
 njit_inline = numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
 
 
-
 def model_switch(stub, full, zero_moment) -> None:
     """Compile ``stub(full_state, pack, W, x, u)`` as ``full(pack, W, x, u)`` or ``zero_moment(...)``.
 

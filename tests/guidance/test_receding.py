@@ -229,12 +229,13 @@ class _ZonedPlanner(_Planner):
         self.asked.append(float(res.U[0, 0]))
         if len(self.asked) > self.resolves:
             return None
-        return SimpleNamespace(start=99, x0=0.0), SimpleNamespace(attempt="rezoned")
+        return SimpleNamespace(start=99, x0=0.0), SimpleNamespace(attempt="rezoned", kkt_tol=1e-6)
 
 
 def test_a_failed_replan_is_solved_again_with_the_planners_rezoned_problem(monkeypatch):
     # node 2's warm attempt fails; the rezoned problem's solve (from the failed controls, at the
-    # barrier floor or REZONE_BARRIER) converges and is flown; a converged re-plan is never rezoned
+    # barrier floor but at least the KKT tolerance) converges and is flown; a converged re-plan is
+    # never rezoned
     solve, calls = _stub(lambda j, a: j != 2)
     monkeypatch.setattr(receding, "warm_solve", solve)
     resolves = []
@@ -249,7 +250,8 @@ def test_a_failed_replan_is_solved_again_with_the_planners_rezoned_problem(monke
     planner = _ZonedPlanner(resolves=2)
     fl = fly_closed_loop(planner, _Integrator(), np.array([0.0]), _plan(0, 0.0), 1, barrier_floor=1e-7)
     assert planner.asked == [12.0]  # only the failed re-plan at node 2 (its control 10 + 2)
-    assert resolves == [("rezoned", 12.0, receding.REZONE_BARRIER, None)]
+    assert [c[0] for c in calls] == [0, 1, 2, 3]  # one warm attempt per node (no fallback offered)
+    assert resolves == [("rezoned", 12.0, 1e-6, None)]
     assert fl.replan_ok == [True, True, True, True]
     assert fl.iterations[2] == 3 + 5
     np.testing.assert_array_equal(fl.controls[:, 0], [10.0, 11.0, 7.0, 13.0])
