@@ -11,6 +11,11 @@
   target at least 1.6x faster, and the results identical to the bit. (On 16
   cases, as measured before, the embedded cluster's start and one long
   failing flight weigh too much: 1.4x where the 200 give the real figure.)
+  ``busy_workers_2`` / ``busy_workers_1``: the cases' re-plan solve seconds
+  (nearly all of their work) per second of each run's wall time, i.e. how
+  many workers were solving on average. On a shared VM whose speed changes
+  between the two runs the wall ratio swings; this says whether the two
+  workers were kept busy.
 - ``closed_loop.vs_open_loop``: median |terminal altitude| and |velocity| error
   of the open loop over the closed loop's on the 200 cases; target at least 10x.
 
@@ -75,7 +80,13 @@ def scaling_row(payload, cases: int, two: tuple | None = None) -> dict:
         np.array_equal(a["closed"]["states"], b["closed"]["states"]) if "closed" in a and "closed" in b
         else a.get("error") == b.get("error") for a, b in zip(r1, r2))
     return row(f"{cases} closed-loop OCP 2 cases, 2 worker processes (baseline: 1)", t2, "1 worker process", t1,
-               None, id="closed_loop.scaling_1_to_2", target_ratio=1.6, cases=cases, identical=bool(same))
+               None, id="closed_loop.scaling_1_to_2", target_ratio=1.6, cases=cases, identical=bool(same),
+               busy_workers_2=_busy(r2, t2), busy_workers_1=_busy(r1, t1))
+
+
+def _busy(results, wall: float) -> float:
+    """Seconds of re-plan solves (most of a case's work) summed over the cases, per second of the run's wall time."""
+    return float(sum(float(np.sum(r["solve_times"])) for r in results if "solve_times" in r) / wall)
 
 
 def monte_carlo_rows(payload, cases: int = CASES, mc: tuple | None = None) -> list[dict]:
