@@ -115,7 +115,7 @@ def solve(
     X0 = None  # the initial flight, when the tracking start has already flown it
     if warm is not None:
         if from_warm:
-            U, X0 = _tracked(ev, U, warm)
+            X0, U = _tracked(ev, U, warm)
         s0 = warm.s if s0 is None else s0
         y0 = warm.y if y0 is None else y0
     st = _start(ev, U, opts, s0, y0, warm, X0)
@@ -192,9 +192,9 @@ def _initial_controls(problem: Problem, U0: ArrayLike) -> Array:
     return U
 
 
-def _tracked(ev: Evaluator, U: Array, warm: WarmStart) -> tuple[Array, Array | None]:
-    """``(U, X)``: ``U`` corrected by ``warm``'s feedback gains for the problem's ``x0``, and its flight
-    (``U`` unchanged and ``None`` without gains).
+def _tracked(ev: Evaluator, U: Array, warm: WarmStart) -> tuple[Array | None, Array]:
+    """``(X, U)``, as :func:`~hvtfc.ocp.dpip.linesearch.tracking_controls`: ``U`` corrected by ``warm``'s
+    feedback gains for the problem's ``x0``, and its flight (``None`` and ``U`` unchanged without gains).
 
     With ``warm.X`` ``(N, n)`` and ``warm.K`` ``(N-1, m, n)`` (and no ``U0`` of
     the caller's) the controls are ``U_k + K_k (x_k - X_k)`` along their own rollout from ``x0``
@@ -202,7 +202,7 @@ def _tracked(ev: Evaluator, U: Array, warm: WarmStart) -> tuple[Array, Array | N
     is unusable the controls stay ``U``.
     """
     if warm.X is None or warm.K is None:
-        return U, None
+        return None, U
     N, n, (K, m) = ev.pb.N, ev.n, U.shape
     X_ref, gains = np.asarray(warm.X, dtype=float), np.asarray(warm.K, dtype=float)
     if X_ref.shape != (N, n) or gains.shape != (K, m, n):
@@ -211,7 +211,7 @@ def _tracked(ev: Evaluator, U: Array, warm: WarmStart) -> tuple[Array, Array | N
     if not (np.all(np.isfinite(X_ref)) and np.all(np.isfinite(gains))):
         raise InputError("warm.X and warm.K must be finite")
     tracked = tracking_controls(ev, X_ref, U, gains)
-    return (U, None) if tracked is None else (tracked[1], tracked[0])
+    return (None, U) if tracked is None else tracked
 
 
 def _initial_trajectory(ev: Evaluator, U: Array, X: Array | None = None) -> tuple[Array, Array, float]:
