@@ -166,6 +166,7 @@ class _OCPCommon:
     infeasibility_tol: float = bounded(0.0, 1e9)  # ... and the infeasibility <= this * mu (0: no such test)
     barrier_updates: int = bounded(1, 100)  # barrier drops allowed per iteration
     dual_step: str = bounded(choices=("separate", "joint"))  # dual step length (IPOPT) or the primal's
+    predicted_boundary: bool = bounded()  # skip the trials the linearised step takes past the boundary rule
 
 
 @dataclass(frozen=True)

@@ -100,6 +100,36 @@ def feedback_rollout_k(pack, full_state, m, iyy, g, dt, X, U, ku, Ku, step, Xn, 
 
 
 @njit_inline
+def feedback_rollout_jac_k(pack, full_state, m, iyy, g, dt, X, U, ku, Ku, step, Xn, Un, Fx, Fu):
+    """:func:`feedback_rollout_k` that also writes each completed node's RK4 Jacobians ``Fx[k]``, ``Fu[k]``.
+
+    ``Fx`` ``(K, n, n)``, ``Fu`` ``(K, n, 1)``: the derivatives the solver
+    needs next at an accepted trial, from the same stage evaluations as the
+    step itself (:func:`~hvtfc.kernels.dynamics.tfc_rk4_into`, whose ``x⁺``
+    is :func:`rk4_values_into`'s to the bit); returns the nodes completed.
+    """
+    K, n = U.shape[0], X.shape[1]
+    W = work(pack)
+    wk = rk4_work(n)
+    for i in range(n):
+        Xn[0, i] = X[0, i]
+    for k in range(K):
+        du = 0.0
+        for i in range(n):
+            du += Ku[k, 0, i] * (Xn[k, i] - X[k, i])
+        un = U[k, 0] + step * ku[k, 0] + du
+        Un[k, 0] = un
+        if not math.isfinite(un):
+            return k
+        if not tfc_rk4_into(pack, W, wk, full_state, m, iyy, g, Xn[k], un, dt, Xn[k + 1], Fx[k], Fu[k]):
+            return k
+        for i in range(n):
+            if not math.isfinite(Xn[k + 1, i]):
+                return k
+    return K
+
+
+@njit_inline
 def rk4_batch_k(pack, full_state, m, iyy, g, dt, X, U, Xn):
     """The RK4 step at every row of ``X`` ``(R, n)`` with ``U`` ``(R, 1)``, into ``Xn``; returns ok (all rows)."""
     R, n = X.shape
@@ -189,6 +219,18 @@ def feedback_rollout_full_k(pack, m, iyy, g, dt, X, U, ku, Ku, step, Xn, Un):
 
 
 @njit
+def feedback_rollout_jac_zero_moment_k(pack, m, iyy, g, dt, X, U, ku, Ku, step, Xn, Un, Fx, Fu):
+    """:func:`feedback_rollout_jac_k` of the zero-moment model."""
+    return feedback_rollout_jac_k(pack, False, m, iyy, g, dt, X, U, ku, Ku, step, Xn, Un, Fx, Fu)
+
+
+@njit
+def feedback_rollout_jac_full_k(pack, m, iyy, g, dt, X, U, ku, Ku, step, Xn, Un, Fx, Fu):
+    """:func:`feedback_rollout_jac_k` of the full-state model."""
+    return feedback_rollout_jac_k(pack, True, m, iyy, g, dt, X, U, ku, Ku, step, Xn, Un, Fx, Fu)
+
+
+@njit
 def rk4_batch_zero_moment_k(pack, m, iyy, g, dt, X, U, Xn):
     """:func:`rk4_batch_k` of the zero-moment model."""
     return rk4_batch_k(pack, False, m, iyy, g, dt, X, U, Xn)
@@ -213,17 +255,19 @@ def rk4_jac_batch_full_k(pack, m, iyy, g, dt, X, U, Xn, Fx, Fu):
 
 
 class ModelKernels(NamedTuple):
-    """The per-model entry points of one equation of motion: (rollout, step, jacobians)."""
+    """The per-model entry points of one equation of motion: (rollout, step, jacobians, rollout_jac)."""
 
     rollout: Callable
     step: Callable
     jacobians: Callable
+    rollout_jac: Callable
 
 
 #: the entry points by ``full_state``
 BY_MODEL = {
-    False: ModelKernels(feedback_rollout_zero_moment_k, rk4_batch_zero_moment_k, rk4_jac_batch_zero_moment_k),
-    True: ModelKernels(feedback_rollout_full_k, rk4_batch_full_k, rk4_jac_batch_full_k),
+    False: ModelKernels(feedback_rollout_zero_moment_k, rk4_batch_zero_moment_k, rk4_jac_batch_zero_moment_k,
+                        feedback_rollout_jac_zero_moment_k),
+    True: ModelKernels(feedback_rollout_full_k, rk4_batch_full_k, rk4_jac_batch_full_k, feedback_rollout_jac_full_k),
 }
 
 
@@ -244,6 +288,9 @@ __all__ = [
     "BY_MODEL",
     "ModelKernels",
     "feedback_rollout_full_k",
+    "feedback_rollout_jac_full_k",
+    "feedback_rollout_jac_k",
+    "feedback_rollout_jac_zero_moment_k",
     "feedback_rollout_k",
     "feedback_rollout_zero_moment_k",
     "inside_limits_k",

@@ -198,4 +198,32 @@ def stationarity_k(fx, fu, qx, qu, vx):
     return worst
 
 
-__all__ = ["stationarity_k", "sweep_k"]
+@njit
+def linear_rollout_k(fx, fu, ku, Ku, dx, du):
+    """The backward pass's step on the linearised dynamics, into ``dx`` ``(K + 1, n)``, ``du`` ``(K, m)``.
+
+    ``du_k = k_k + K_k dx_k``, ``dx_(k+1) = f_x,k dx_k + f_u,k du_k`` from ``dx_0 = 0``:
+    the first-order prediction of a full step's change of states and controls
+    (``fx`` ``(K, n, n)``, ``fu`` ``(K, n, m)``, ``ku`` ``(K, m)``, ``Ku`` ``(K, m, n)``).
+    Linear in the step: a step ``t`` changes them by ``t dx``, ``t du``.
+    """
+    K, n = fx.shape[0], fx.shape[1]
+    m = fu.shape[2]
+    for i in range(n):
+        dx[0, i] = 0.0
+    for k in range(K):
+        for a in range(m):
+            v = ku[k, a]
+            for i in range(n):
+                v += Ku[k, a, i] * dx[k, i]
+            du[k, a] = v
+        for i in range(n):
+            v = 0.0
+            for j in range(n):
+                v += fx[k, i, j] * dx[k, j]
+            for a in range(m):
+                v += fu[k, i, a] * du[k, a]
+            dx[k + 1, i] = v
+
+
+__all__ = ["linear_rollout_k", "stationarity_k", "sweep_k"]

@@ -118,7 +118,7 @@ class CompiledStep:
         """``x⁺`` ``(n,)`` of one state ``x`` ``(n,)`` and control ``u`` ``(1,)``."""
         return self.step(np.asarray(x, dtype=float)[None], np.asarray(u, dtype=float).reshape(1, 1))[0]
 
-    def rollout(self, X, U, ku, Ku, step: float, Xn, Un) -> int:
+    def rollout(self, X, U, ku, Ku, step: float, Xn, Un, Fx=None, Fu=None) -> int:
         """The compiled forward pass of a trial (:func:`hvtfc.kernels.ocp.feedback_rollout_k`).
 
         Fills ``Xn`` ``(K + 1, n)`` and ``Un`` ``(K, 1)`` for the nodes it
@@ -126,6 +126,9 @@ class CompiledStep:
         and meet a float error: the caller's loop then does every node).
         The nodes of a completed rollout are :meth:`step`'s own numbers
         (the same kernel arithmetic): ``step(Xn[:-1], Un) == Xn[1:]`` to the bit.
+        With ``Fx``, ``Fu`` it also writes each completed node's
+        :meth:`jacobians` (:func:`~hvtfc.kernels.ocp.feedback_rollout_jac_k`),
+        the same numbers to the bit, from the same stage evaluations.
 
         Args:
             X: current states ``(K + 1, n)``.
@@ -135,8 +138,12 @@ class CompiledStep:
             step: effective step length.
             Xn: trial states ``(K + 1, n)``, written.
             Un: trial controls ``(K, 1)``, written.
+            Fx: the Jacobians ``(K, n, n)`` w.r.t. the state, written (None: not computed).
+            Fu: the Jacobians ``(K, n, 1)`` w.r.t. the control, written with ``Fx``.
         """
         try:
+            if Fx is not None:
+                return int(self._kernels.rollout_jac(*self._model_args, X, U, ku, Ku, float(step), Xn, Un, Fx, Fu))
             return int(self._kernels.rollout(*self._model_args, X, U, ku, Ku, float(step), Xn, Un))
         except FLOAT_ERRORS:
             return 0

@@ -588,10 +588,12 @@ class LastBatchMemo:
         out = last[2]
         return tuple(a.copy() for a in out) if isinstance(out, tuple) else out.copy()
 
-    def remember(self, X: ArrayLike, U: ArrayLike, out: Array) -> None:
-        """Take ``out`` ``(R, n)``, ``fn``'s own numbers computed elsewhere, as the answer at states ``X`` ``(R, n)``,
-        controls ``U`` ``(R, m)``."""
-        self._last = (np.array(X, dtype=float), np.array(U, dtype=float), np.array(out, dtype=float))
+    def remember(self, X: ArrayLike, U: ArrayLike, out: Array | tuple[Array, ...]) -> None:
+        """Take ``out`` (an array, or a tuple of them as ``fn`` returns), ``fn``'s own numbers computed
+        elsewhere, as the answer at states ``X`` ``(R, n)``, controls ``U`` ``(R, m)``."""
+        kept = (tuple(np.array(a, dtype=float) for a in out) if isinstance(out, tuple)
+                else np.array(out, dtype=float))
+        self._last = (np.array(X, dtype=float), np.array(U, dtype=float), kept)
 
     def clear(self) -> None:
         """Forget the remembered batch."""

@@ -109,7 +109,7 @@ def _section(cfg, number: int):
 
 
 def _rk4_pair(dyn: Dynamics, dt: float, fast: CompiledStep | None = None):
-    """The discrete dynamics and its Jacobians, each behind a :class:`LastBatchMemo`, and the step's memo.
+    """The discrete dynamics and its Jacobians, each behind a :class:`LastBatchMemo`, and the two memos.
 
     One DPIP iteration asks for the RK4 step and its Jacobians at the same
     nodes several times (the dynamics, then every next-state constraint);
@@ -128,7 +128,7 @@ def _rk4_pair(dyn: Dynamics, dt: float, fast: CompiledStep | None = None):
     def f_jac(X, U, k):
         return jac(X, U)
 
-    return f, f_jac, step
+    return f, f_jac, (step, jac)
 
 
 def _rk4_point(dyn: Dynamics, dt: float, fast: CompiledStep | None = None):
@@ -142,20 +142,25 @@ def _rk4_point(dyn: Dynamics, dt: float, fast: CompiledStep | None = None):
     return f_point
 
 
-def _compiled_terms(fast: CompiledStep | None, setup, step_memo: LastBatchMemo) -> dict:
+def _compiled_terms(fast: CompiledStep | None, setup, memos: tuple[LastBatchMemo, LastBatchMemo]) -> dict:
     """The problem's compiled forward pass and second partials, when its step is the plain compiled RK4.
 
-    A rollout that completes every node primes ``step_memo`` (the problem's dynamics): its
-    nodes are the batch step's own numbers, so the trial's next-state constraints do not step
-    the trajectory again.
+    A rollout that completes every node primes both ``memos`` (the problem's dynamics and
+    their Jacobians): its nodes and Jacobians are the batch kernels' own numbers, so the
+    trial's next-state constraints do not step the trajectory again, and an accepted trial's
+    derivatives are not evaluated a second time.
     """
     if fast is None or setup.x0.size != setup.dyn.n:  # none for OCP 1's rate-augmented state
         return {}
+    step_memo, jac_memo = memos
 
     def rollout(X, U, ku, Ku, step, Xn, Un):
-        done = fast.rollout(X, U, ku, Ku, step, Xn, Un)
-        if done == U.shape[0] > 1:
+        K, n = U.shape[0], X.shape[1]
+        Fx, Fu = np.empty((K, n, n)), np.empty((K, n, 1))
+        done = fast.rollout(X, U, ku, Ku, step, Xn, Un, Fx, Fu)
+        if done == K > 1:
             step_memo.remember(Xn[:-1], Un, Xn[1:])
+            jac_memo.remember(Xn[:-1], Un, (Fx, Fu))
         return done
 
     return {"feedback_rollout": rollout,
@@ -181,7 +186,7 @@ def _options(cfg, number: int, hessian: str | None, max_iter: int | None, aero) 
         barrier_factor=s.barrier_factor, barrier_power=s.barrier_power,
         subproblem_tol_factor=s.subproblem_tol, max_barrier_updates=s.barrier_updates,
         infeasibility_tol_factor=s.infeasibility_tol or None,
-        dual_step=s.dual_step == "separate",
+        dual_step=s.dual_step == "separate", predicted_boundary=s.predicted_boundary,
     )
 
 
@@ -300,7 +305,7 @@ def build_ocp(number: int, cfg, aero, *, zones=None, hessian: str | None = None,
     start = np.asarray(cfg.simulation.start, dtype=float)
     x0 = start[:dyn.n]
     fast = CompiledStep.for_model(dyn, dt, exact_second) if compiled else None
-    f, f_jac, step_memo = _rk4_pair(dyn, dt, fast)
+    f, f_jac, memos = _rk4_pair(dyn, dt, fast)
     fly = variant_settings(cfg, number, variant)
     sampler = None if fly is None else Sampler(dyn, dt, fly.between, fly.samples)
     if sampler is not None and sampler.size:  # the step from the stages the points use (computed once)
@@ -312,7 +317,7 @@ def build_ocp(number: int, cfg, aero, *, zones=None, hessian: str | None = None,
     problem = Problem(x0=setup.x0, N=s.nodes, dynamics=setup.f, dynamics_jac=setup.f_jac, ineq=g, ineq_jac=g_jac,
                       in_domain=in_domain_check(dyn, fast), name=f"OCP {number}", dynamics_point=setup.f_point,
                       ineq_names=INEQ_NAMES[number] if fly is None else None, **cost,
-                      **_compiled_terms(fast, setup, step_memo))
+                      **_compiled_terms(fast, setup, memos))
     node_zones, between = zones if zones is not None else (None, None)
     return OCP(number, dyn, problem, setup.times, dt, u0, _options(cfg, number, hessian, max_iter, aero),
                zones=node_zones, variant=variant, sampler=sampler, between_zones=between, ineq_rows=rows)

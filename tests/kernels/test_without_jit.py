@@ -48,12 +48,13 @@ def test_kernel_tests_pass_without_the_compiler():
 
 
 def test_the_solvers_compiled_loops_pass_without_the_compiler():
-    """The OCP kernels as plain Python: the rollouts (also the one the next step reuses), the array-path
-    fallback, the exact second partials and OCP 3's T_max batch."""
+    """The OCP kernels as plain Python: the rollouts (also the ones whose steps and Jacobians the next
+    iteration reuses, and the line search's linearised one), the array-path fallback, the exact second
+    partials and OCP 3's T_max batch."""
     env = dict(os.environ, NUMBA_DISABLE_JIT="1", PYTHONPATH=str(ROOT))
     proc = subprocess.run(
         [sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", "-k", "rollout or cannot_finish or exact_second or t_max_batch",
          str(ROOT / "tests" / "ocp" / "test_compiled.py")],
         cwd=ROOT, env=env, check=False, capture_output=True, text=True, timeout=600)
     assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-2000:]
-    assert "6 passed" in proc.stdout, proc.stdout[-2000:]
+    assert "8 passed" in proc.stdout, proc.stdout[-2000:]

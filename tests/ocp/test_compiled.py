@@ -278,3 +278,73 @@ def test_the_compiled_stationarity_is_the_costate_recursion():
         worst = max(worst, float(np.max(np.abs(qu[k] + fu[k].T @ lam))))
         lam = qx[k] + fx[k].T @ lam
     assert stationarity_k(fx, fu, qx, qu, vx) == pytest.approx(worst, rel=1e-12)
+
+
+def test_the_linear_rollout_kernel_is_the_numpy_loop():
+    """du_k = k_k + K_k dx_k, dx_(k+1) = f_x dx_k + f_u du_k from dx_0 = 0: the kernel against the loop."""
+    from hvtfc.kernels.riccati import linear_rollout_k
+
+    rng = np.random.default_rng(5)
+    K, n, m = 30, 5, 2
+    fx, fu = np.eye(n) + 0.1 * rng.normal(size=(K, n, n)), rng.normal(size=(K, n, m))
+    ku, Ku = rng.normal(size=(K, m)), 0.2 * rng.normal(size=(K, m, n))
+    dx, du = np.full((K + 1, n), np.nan), np.full((K, m), np.nan)
+    linear_rollout_k(fx, fu, ku, Ku, dx, du)
+    x = np.zeros(n)
+    assert np.array_equal(dx[0], x)
+    for k in range(K):
+        u = ku[k] + Ku[k] @ x
+        np.testing.assert_allclose(du[k], u, rtol=1e-12, atol=1e-12 * np.abs(u).max())
+        x = fx[k] @ x + fu[k] @ u
+        np.testing.assert_allclose(dx[k + 1], x, rtol=1e-12, atol=1e-12 * np.abs(x).max())
+
+
+@pytest.mark.parametrize("number", [1, 2, 3])
+def test_the_predicted_boundary_leaves_the_thesis_solves_unchanged(cfg, tfc_aero, number, monkeypatch):
+    """On OCP 1-3 every trial the prediction skips is one the full solve rejects: the iterates are the
+    same to the bit, with fewer trials rolled out."""
+    import hvtfc.ocp.dpip.linesearch as ls
+
+    real = ls.trial
+    runs = {}
+    for on in (False, True):
+        count = []
+        monkeypatch.setattr(ls, "trial", lambda *a, c=count, **k: c.append(1) or real(*a, **k))
+        section = f"ocp{number}"
+        c = dataclasses.replace(cfg, **{section: dataclasses.replace(getattr(cfg, section), predicted_boundary=on)})
+        runs[on] = solve_ocp(number, c, tfc_aero), len(count)
+    (off, n_off), (pred, n_pred) = runs[False], runs[True]
+    assert pred.converged and off.converged
+    np.testing.assert_array_equal(pred.history["step"], off.history["step"])
+    np.testing.assert_array_equal(pred.result.X, off.result.X)
+    assert n_pred < n_off
+
+
+def test_a_completed_rollout_answers_the_jacobians_bit_for_bit(cfg, tfc_aero, monkeypatch):
+    """The problem's rollout writes each node's RK4 Jacobians as the batch kernel gives them, and the
+    derivatives at an accepted trial are answered from it, without evaluating them again."""
+    from hvtfc.ocp import compiled
+
+    calls = []
+    zm = compiled.BY_MODEL[False]
+    monkeypatch.setitem(compiled.BY_MODEL, False,
+                        zm._replace(jacobians=lambda *a: calls.append(1) or zm.jacobians(*a)))
+    ocp = build_ocp(2, cfg, tfc_aero)
+    pb, K = ocp.problem, ocp.problem.N - 1
+    rng = np.random.default_rng(12)
+    U = ocp.u0 + _controls(2, rng, K) * 0.05
+    X = np.empty((K + 1, pb.n))
+    X[0] = pb.x0
+    for k in range(K):
+        X[k + 1] = ocp.dynamics.rk4_step(X[k], U[k], ocp.dt)
+    ku, Ku = rng.normal(0.0, 1e-3, (K, 1)), rng.normal(0.0, 1e-7, (K, 1, pb.n))
+    Xn, Un = np.empty_like(X), np.empty_like(U)
+    assert pb.feedback_rollout(X, U, ku, Ku, 0.5, Xn, Un) == K
+    want = CompiledStep.for_model(ocp.dynamics, ocp.dt).jacobians(Xn[:-1], Un)
+    calls.clear()
+    got = pb.dynamics_jac(Xn[:-1], Un, np.arange(K))
+    assert not calls  # answered from the rollout
+    for g, w in zip(got, want):
+        assert np.array_equal(g, w)
+    np.testing.assert_allclose(got[0], ocp.dynamics.rk4_step(Xn[:-1], Un, ocp.dt, jacobian=True)[1],
+                               rtol=1e-10, atol=1e-12)

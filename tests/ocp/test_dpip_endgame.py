@@ -229,3 +229,58 @@ def test_warm_start_shapes_are_checked():
         solve(bx_problem(), None, Options(), warm=dataclasses.replace(ws, s=ws.s[:-1]))
     with pytest.raises(InputError):
         solve(bx_problem(), None, Options(), warm=dataclasses.replace(ws, s=-ws.s))
+
+
+# ---------------------------------------------------------------------------
+# the line search's prediction of the fraction-to-boundary rule
+# ---------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("start, dual_step, variant", [(-0.3, False, "feasible"), (0.2, True, "infeasible"),
+                                                      (0.45, False, "infeasible")])
+def test_the_predicted_boundary_skips_only_trials_the_rule_rejects(monkeypatch, start, dual_step, variant):
+    """On the box problem (linear dynamics, linear constraints: the linearised step is the rollout),
+    every trial the prediction skips is one the boundary rule rejects, every trial inside it passes
+    the rule, and the run takes the same iterates with fewer rollouts: feasible starts (duals
+    bounded) and infeasible ones (slacks bounded, with and without the duals)."""
+    import hvtfc.ocp.dpip.linesearch as ls
+
+    checked = {"skipped": 0, "inside": 0}
+    real_search = ls.line_search
+
+    def audit(ev, pt, gains, filt, **kw):
+        pred = kw.get("predicted")
+        if pred is not None and pt.c.shape[1]:
+            tau = max(0.99, 1.0 - kw["mu"])
+            bound = ls.predicted_step_bound(pred, pt, gains, tau, kw["infeasible"], kw["dual_step"])
+            for j in range(kw["max_backtracks"]):
+                step = kw["step_scale"] * 0.5 ** j
+                if abs(step - bound) <= 1e-9 * bound:
+                    continue  # at the bound itself rounding decides
+                try:
+                    ls.trial(ev, pt, gains, step, tau, kw["infeasible"], kw["lam_h"], kw["lam_f"],
+                             kw["rho"], kw["dual_step"])
+                    rejected = False
+                except ls.Reject as exc:
+                    rejected = exc.reason == "boundary"
+                assert rejected == (step > bound), (step, bound)
+                checked["skipped" if step > bound else "inside"] += 1
+        return real_search(ev, pt, gains, filt, **kw)
+
+    trials = []
+    real_trial = ls.trial
+    monkeypatch.setattr(ls, "trial", lambda *a, **k: trials.append(1) or real_trial(*a, **k))
+    U0 = np.full((N_BX - 1, 1), start)
+    plain = solve(bx_problem(), U0, Options(dual_step=dual_step, kkt_tol=1e-8))
+    n_plain = len(trials)
+    trials.clear()
+    import hvtfc.ocp.dpip.driver as drv
+    monkeypatch.setattr(drv, "line_search", audit)
+    pred = solve(bx_problem(), U0, Options(dual_step=dual_step, kkt_tol=1e-8, predicted_boundary=True))
+    assert plain.converged and pred.converged and pred.variant == variant
+    assert pred.iterations == plain.iterations
+    np.testing.assert_array_equal(pred.history.step, plain.history.step)
+    np.testing.assert_allclose(pred.U, plain.U, rtol=0.0, atol=1e-12)
+    assert checked["skipped"] > 0 and checked["inside"] > 0
+    n_audit = checked["skipped"] + checked["inside"]  # the audit's own trials are counted too
+    assert len(trials) - n_audit < n_plain

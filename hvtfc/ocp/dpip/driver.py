@@ -338,7 +338,8 @@ def _iteration(ev: Evaluator, st: _State, opts: Options) -> None:
     ls = line_search(ev, st.pt, gains, st.filt, step_scale=_step_scale(st, opts), mu=st.mu,
                      infeasible=st.infeasible, tol=opts.kkt_tol,
                      max_backtracks=opts.max_backtracks, lam_h=st.lam_h, lam_f=st.lam_f,
-                     rho=st.rho_al, dual_step=opts.dual_step)
+                     rho=st.rho_al, dual_step=opts.dual_step,
+                     predicted=st.d if opts.predicted_boundary else None)
     du = _take_step(st, ls, opts)
     st.it += 1
     _record(st, opts, du, ls.alpha, reg_used)

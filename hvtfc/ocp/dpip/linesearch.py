@@ -16,11 +16,12 @@ import numpy as np
 from numpy.typing import NDArray
 
 from hvtfc.errors import DomainError
+from hvtfc.kernels.riccati import linear_rollout_k
 from hvtfc.ocp.dpip.backward import Gains
-from hvtfc.ocp.dpip.evaluation import Evaluator, Reject
+from hvtfc.ocp.dpip.evaluation import Derivatives, Evaluator, Reject
 from hvtfc.ocp.dpip.iterate import Point, al_terms
 
-__all__ = ["Filter", "LineSearch", "line_search", "merit", "tracking_controls", "trial"]
+__all__ = ["Filter", "LineSearch", "line_search", "merit", "predicted_step_bound", "tracking_controls", "trial"]
 
 Array = NDArray[np.float64]
 
@@ -188,6 +189,46 @@ def _duals_and_slacks(ev: Evaluator, pt: Point, g: Gains, step: float, tau: floa
     return cn, sn, yn
 
 
+def predicted_step_bound(d: Derivatives, pt: Point, g: Gains, tau: float, infeasible: bool,
+                         dual_step: bool) -> float:
+    """The longest step the linearised step keeps inside the fraction-to-boundary rule (``inf``: no bound).
+
+    The backward pass's step on the linearised dynamics
+    (:func:`~hvtfc.kernels.riccati.linear_rollout_k`) changes the
+    constraints by ``dc = c_x dx + c_u du``, the duals by ``ds = k_s + K_s dx``
+    and the slacks by ``dy = k_y + K_y dx``, all linear in the step ``t``.
+    The bound is IPOPT's largest ``t`` with ``c + t dc <= (1 - tau) c``
+    (feasible variant) or ``y + t dy >= (1 - tau) y`` (infeasible variant),
+    and ``s + t ds >= (1 - tau) s`` unless the duals take their own step.
+    It predicts which trials :func:`trial` will reject at the boundary.
+
+    Args:
+        d: the derivatives at ``pt``.
+        pt: the current primal-dual point.
+        g: the backward pass's gains.
+        tau: fraction-to-boundary parameter.
+        infeasible: the infeasible (slack) variant.
+        dual_step: the duals take their own step (they set no bound).
+    """
+    K, n = d.fx.shape[0], d.fx.shape[1]
+    dx, du = np.empty((K + 1, n)), np.empty((K, d.fu.shape[2]))
+    c = np.ascontiguousarray
+    linear_rollout_k(c(d.fx), c(d.fu), c(g.ku), c(g.Ku), dx, du)
+    pairs = []  # (value that must keep (1 - tau) of itself, its change per unit step), both signed as y, s
+    if infeasible:
+        pairs.append((pt.y, g.ky + np.einsum("kpi,ki->kp", g.Ky, dx[:-1])))
+    else:
+        pairs.append((-pt.c, -(np.einsum("kpi,ki->kp", d.cx, dx[:-1]) + np.einsum("kpi,ki->kp", d.cu, du))))
+    if not dual_step:
+        pairs.append((pt.s, g.ks + np.einsum("kpi,ki->kp", g.Ks, dx[:-1])))
+    bound = math.inf
+    for value, change in pairs:
+        shrinking = change < 0.0
+        if np.any(shrinking):
+            bound = min(bound, float(np.min(tau * value[shrinking] / -change[shrinking])))
+    return math.inf if math.isnan(bound) else bound  # a NaN prediction bounds nothing
+
+
 @dataclass(frozen=True)
 class LineSearch:
     """Outcome of :func:`line_search`: the accepted point (``None`` if every trial
@@ -200,10 +241,15 @@ class LineSearch:
 
 def line_search(ev: Evaluator, pt: Point, gains: Gains, filt: Filter, *, step_scale: float,
                 mu: float, infeasible: bool, tol: float, max_backtracks: int,
-                lam_h: Array, lam_f: Array, rho: float, dual_step: bool = False) -> LineSearch:
+                lam_h: Array, lam_f: Array, rho: float, dual_step: bool = False,
+                predicted: Derivatives | None = None) -> LineSearch:
     """Try ``alpha = 1, 1/2, ..`` (step ``step_scale * alpha``); the first the filter accepts wins.
 
-    The accepted pair is added to ``filt``.
+    The accepted pair is added to ``filt``. With ``predicted`` (the
+    derivatives at ``pt``) the trials whose step is longer than
+    :func:`predicted_step_bound` are not rolled out: they start at the
+    first ``alpha`` the linearised step keeps inside the boundary rule (at
+    the latest the last trial), and are checked as always.
 
     Args:
         ev: the :class:`~hvtfc.ocp.dpip.evaluation.Evaluator`.
@@ -219,10 +265,16 @@ def line_search(ev: Evaluator, pt: Point, gains: Gains, filt: Filter, *, step_sc
         lam_f: terminal equality multipliers.
         rho: augmented-Lagrangian penalty.
         dual_step: ``separate`` or ``joint``.
+        predicted: the derivatives at ``pt`` to skip the trials the linearised step rejects, or None.
     """
     tau = max(0.99, 1.0 - mu)
     reasons: list[str] = []
-    for j in range(max_backtracks):
+    first = 0
+    if predicted is not None and pt.c.shape[1]:
+        bound = predicted_step_bound(predicted, pt, gains, tau, infeasible, dual_step)
+        while first < max_backtracks - 1 and step_scale * 0.5 ** first > bound:
+            first += 1
+    for j in range(first, max_backtracks):
         alpha = 0.5 ** j
         try:
             cand = trial(ev, pt, gains, step_scale * alpha, tau, infeasible, lam_h, lam_f, rho,

@@ -92,6 +92,13 @@ class Options:
         change would break the fraction-to-boundary rule ``s+ >= (1 - tau) s``
         takes the longest admissible fraction of it instead of being rejected
         (False: rejected, the IPDDP reference rule).
+    predicted_boundary:
+        Skip the line-search trials that the step on the linearised dynamics
+        already takes past the fraction-to-boundary rule (IPOPT's largest
+        admissible step, :func:`~hvtfc.ocp.dpip.linesearch.predicted_step_bound`):
+        the search starts at the first ``alpha`` inside that bound, saving
+        the rollouts of trials that would be rejected (False: every trial
+        from ``alpha = 1`` is rolled out).
     max_backtracks:
         Line-search trials per iteration (``alpha = 1 .. 2**-(max_backtracks-1)``).
     max_linesearch_failures:
@@ -144,6 +151,7 @@ class Options:
     infeasible: bool | None = None
     initial_slack_floor: float = 1.0
     dual_step: bool = False
+    predicted_boundary: bool = False
     max_backtracks: int = 12
     max_linesearch_failures: int = 12
     initial_penalty: float = 10.0
