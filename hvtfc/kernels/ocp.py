@@ -69,6 +69,26 @@ def rk4_values_into(pack, W, full_state, m, iyy, g, x, u, dt, xn, k1, k2, k3, k4
 
 
 @njit_inline
+def _feedback_control(X, U, ku, Ku, step, Xn, Un, k):
+    """Node ``k``'s trial control ``U_k + step k_k + K_k (Xn_k − X_k)``, also written into ``Un[k, 0]``."""
+    du = 0.0
+    for i in range(X.shape[1]):
+        du += Ku[k, 0, i] * (Xn[k, i] - X[k, i])
+    un = U[k, 0] + step * ku[k, 0] + du
+    Un[k, 0] = un
+    return un
+
+
+@njit_inline
+def _finite_row(A, r):
+    """Whether every entry of row ``r`` of ``A`` is finite."""
+    for i in range(A.shape[1]):
+        if not math.isfinite(A[r, i]):
+            return False
+    return True
+
+
+@njit_inline
 def feedback_rollout_k(pack, full_state, m, iyy, g, dt, X, U, ku, Ku, step, Xn, Un):
     """The forward pass of one line-search trial; returns the nodes completed (``K`` for all).
 
@@ -84,18 +104,13 @@ def feedback_rollout_k(pack, full_state, m, iyy, g, dt, X, U, ku, Ku, step, Xn, 
     for i in range(n):
         Xn[0, i] = X[0, i]
     for k in range(K):
-        du = 0.0
-        for i in range(n):
-            du += Ku[k, 0, i] * (Xn[k, i] - X[k, i])
-        un = U[k, 0] + step * ku[k, 0] + du
-        Un[k, 0] = un
+        un = _feedback_control(X, U, ku, Ku, step, Xn, Un, k)
         if not math.isfinite(un):
             return k
         if not rk4_values_into(pack, W, full_state, m, iyy, g, Xn[k], un, dt, Xn[k + 1], k1, k2, k3, k4, xs):
             return k
-        for i in range(n):
-            if not math.isfinite(Xn[k + 1, i]):
-                return k
+        if not _finite_row(Xn, k + 1):
+            return k
     return K
 
 
@@ -114,18 +129,13 @@ def feedback_rollout_jac_k(pack, full_state, m, iyy, g, dt, X, U, ku, Ku, step, 
     for i in range(n):
         Xn[0, i] = X[0, i]
     for k in range(K):
-        du = 0.0
-        for i in range(n):
-            du += Ku[k, 0, i] * (Xn[k, i] - X[k, i])
-        un = U[k, 0] + step * ku[k, 0] + du
-        Un[k, 0] = un
+        un = _feedback_control(X, U, ku, Ku, step, Xn, Un, k)
         if not math.isfinite(un):
             return k
         if not tfc_rk4_into(pack, W, wk, full_state, m, iyy, g, Xn[k], un, dt, Xn[k + 1], Fx[k], Fu[k]):
             return k
-        for i in range(n):
-            if not math.isfinite(Xn[k + 1, i]):
-                return k
+        if not _finite_row(Xn, k + 1):
+            return k
     return K
 
 

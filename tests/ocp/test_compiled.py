@@ -164,17 +164,11 @@ def test_the_feedback_rollout_is_the_node_by_node_loop(cfg, tfc_aero, number):
     assert fast.rollout(X, U, ku, Ku, 0.5, Xn, Un) == 7
 
 
-def test_a_completed_rollout_answers_the_next_state_step_bit_for_bit(cfg, tfc_aero, monkeypatch):
-    """After the problem's rollout of every node, its dynamics at (Xn[:-1], Un) is Xn[1:] exactly (the
-    batch kernel's own numbers), answered without stepping again."""
-    from hvtfc.ocp import compiled
-
-    stepped = []
-    zm = compiled.BY_MODEL[False]  # count the batch steps of the problem's compiled step
-    monkeypatch.setitem(compiled.BY_MODEL, False, zm._replace(step=lambda *a: stepped.append(1) or zm.step(*a)))
+def _completed_trial(cfg, tfc_aero, seed):
+    """OCP 2 and one trial (Xn, Un) its problem's rollout completed, from random controls and gains."""
     ocp = build_ocp(2, cfg, tfc_aero)
     pb, K = ocp.problem, ocp.problem.N - 1
-    rng = np.random.default_rng(11)
+    rng = np.random.default_rng(seed)
     U = ocp.u0 + _controls(2, rng, K) * 0.05
     X = np.empty((K + 1, pb.n))
     X[0] = pb.x0
@@ -183,6 +177,19 @@ def test_a_completed_rollout_answers_the_next_state_step_bit_for_bit(cfg, tfc_ae
     ku, Ku = rng.normal(0.0, 1e-3, (K, 1)), rng.normal(0.0, 1e-7, (K, 1, pb.n))
     Xn, Un = np.empty_like(X), np.empty_like(U)
     assert pb.feedback_rollout(X, U, ku, Ku, 0.5, Xn, Un) == K
+    return ocp, Xn, Un
+
+
+def test_a_completed_rollout_answers_the_next_state_step_bit_for_bit(cfg, tfc_aero, monkeypatch):
+    """After the problem's rollout of every node, its dynamics at (Xn[:-1], Un) is Xn[1:] exactly (the
+    batch kernel's own numbers), answered without stepping again."""
+    from hvtfc.ocp import compiled
+
+    stepped = []
+    zm = compiled.BY_MODEL[False]  # count the batch steps of the problem's compiled step
+    monkeypatch.setitem(compiled.BY_MODEL, False, zm._replace(step=lambda *a: stepped.append(1) or zm.step(*a)))
+    ocp, Xn, Un = _completed_trial(cfg, tfc_aero, 11)
+    pb, K = ocp.problem, ocp.problem.N - 1
     fresh = CompiledStep.for_model(ocp.dynamics, ocp.dt)  # no memo: it steps
     want = fresh.step(Xn[:-1], Un)
     stepped.clear()
@@ -329,17 +336,8 @@ def test_a_completed_rollout_answers_the_jacobians_bit_for_bit(cfg, tfc_aero, mo
     zm = compiled.BY_MODEL[False]
     monkeypatch.setitem(compiled.BY_MODEL, False,
                         zm._replace(jacobians=lambda *a: calls.append(1) or zm.jacobians(*a)))
-    ocp = build_ocp(2, cfg, tfc_aero)
+    ocp, Xn, Un = _completed_trial(cfg, tfc_aero, 12)
     pb, K = ocp.problem, ocp.problem.N - 1
-    rng = np.random.default_rng(12)
-    U = ocp.u0 + _controls(2, rng, K) * 0.05
-    X = np.empty((K + 1, pb.n))
-    X[0] = pb.x0
-    for k in range(K):
-        X[k + 1] = ocp.dynamics.rk4_step(X[k], U[k], ocp.dt)
-    ku, Ku = rng.normal(0.0, 1e-3, (K, 1)), rng.normal(0.0, 1e-7, (K, 1, pb.n))
-    Xn, Un = np.empty_like(X), np.empty_like(U)
-    assert pb.feedback_rollout(X, U, ku, Ku, 0.5, Xn, Un) == K
     want = CompiledStep.for_model(ocp.dynamics, ocp.dt).jacobians(Xn[:-1], Un)
     calls.clear()
     got = pb.dynamics_jac(Xn[:-1], Un, np.arange(K))
