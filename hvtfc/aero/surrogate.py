@@ -215,6 +215,16 @@ class MachTFCAero(AeroModel):
         return self._built_pack("_forces_pack", (None, self._temp_idx[:1], self._trimmed_idx[:2]),
                                 (*self._full_idx, 0, 0, 0, 0, 1, 0, 0, 1, 0, 1))
 
+    def temperature_pack(self) -> np.ndarray:
+        """A :meth:`kernel_pack` for the trimmed fit's T_max only, built once.
+
+        Its trimmed fit keeps the three temperature columns, so T_max and its partials over
+        (z, v, α) are the model's to the bit at half the contraction; its forces, δe_trim and
+        the full-state fits are NOT the model's: use :meth:`kernel_pack` for those.
+        """
+        return self._built_pack("_temperature_pack", (self._full_idx[:1], self._temp_idx[:1], self._trimmed_idx[3:]),
+                                (0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 1, 2, int(self.smooth_temperature)))
+
     def point_full(self, z, v, alpha, elevon):
         try:
             ok, lift, drag, mom, t_max, mach = point_full_k(self.kernel_pack(), float(z), float(v),

@@ -178,7 +178,7 @@ def trimmed_t_max(aero, z, v, alpha) -> tuple[np.ndarray, np.ndarray] | None:
         return None
     z, v, alpha = (np.ascontiguousarray(a, dtype=np.float64).reshape(-1) for a in (z, v, alpha))
     t, jac = np.empty(z.size), np.empty((z.size, 3))
-    return (t, jac) if _run(trimmed_t_max_batch_k, aero.kernel_pack(), z, v, alpha, t, jac) else None
+    return (t, jac) if _run(trimmed_t_max_batch_k, aero.temperature_pack(), z, v, alpha, t, jac) else None
 
 
 def _rows(X, U):

@@ -560,8 +560,8 @@ class LastBatchMemo:
     One DPIP iteration asks for the discrete dynamics (or their Jacobians) at the
     same nodes several times: once for the dynamics, once more for every constraint
     on the next state; the memo computes each batch once (or is told it,
-    :meth:`remember`). It keys on the inputs' values (copied, compared with
-    ``np.array_equal``), keeps only the last batch, leaves single-row calls alone
+    :meth:`remember`). It keys on the inputs' values (copied, compared byte for
+    byte: a NaN matches itself), keeps only the last batch, leaves single-row calls alone
     and returns copies (a caller writing into a result cannot change the next answer).
 
     Attributes:
@@ -580,7 +580,8 @@ class LastBatchMemo:
         if X.ndim != 2 or X.shape[0] == 1:
             return self.fn(X, U)
         last = self._last
-        if last is None or not (np.array_equal(last[0], X) and np.array_equal(last[1], U)):
+        if last is None or not (last[0].shape == X.shape and last[1].shape == U.shape  # (faster than array_equal)
+                                and last[0].tobytes() == X.tobytes() and last[1].tobytes() == U.tobytes()):
             self.misses += 1
             last = self._last = (X.copy(), U.copy(), self.fn(X, U))
         else:
@@ -591,8 +592,7 @@ class LastBatchMemo:
     def remember(self, X: ArrayLike, U: ArrayLike, out: Array | tuple[Array, ...]) -> None:
         """Take ``out`` (an array, or a tuple of them as ``fn`` returns), ``fn``'s own numbers computed
         elsewhere, as the answer at states ``X`` ``(R, n)``, controls ``U`` ``(R, m)``."""
-        kept = (tuple(np.array(a, dtype=float) for a in out) if isinstance(out, tuple)
-                else np.array(out, dtype=float))
+        kept = tuple(np.array(a, dtype=float) for a in out) if isinstance(out, tuple) else np.array(out, dtype=float)
         self._last = (np.array(X, dtype=float), np.array(U, dtype=float), kept)
 
     def clear(self) -> None:

@@ -204,6 +204,7 @@ class _Setup:
     fly: object = None
     sampler: Sampler | None = None
     compiled: bool = True  # compiled batch kernels where they exist (False: the numpy reference path)
+    rollout: object = None  # the compiled forward pass of the plain state (``feedback_rollout``), or None
 
 
 def _ocp1(cfg, aero, setup: _Setup, zones):
@@ -241,7 +242,7 @@ def _ocp2(cfg, aero, setup: _Setup, zones):
     u0 = np.zeros((s.nodes - 1, 1))
     if zones is None:
         flight = Problem(x0=setup.x0, N=s.nodes, dynamics=f, stage_cost=cost["stage_cost"],
-                         dynamics_point=setup.f_point)
+                         dynamics_point=setup.f_point, feedback_rollout=setup.rollout)
         X = rollout(flight, u0)
         zones = zone_masks(cfg, X[:, IX]) if setup.fly is None else flyable_masks(cfg, setup.sampler, X, u0)
     node_zones, between = (zones, None) if setup.fly is None else zones
@@ -313,6 +314,7 @@ def build_ocp(number: int, cfg, aero, *, zones=None, hessian: str | None = None,
         fast = None
     setup = _Setup(dyn, np.linspace(0.0, s.tf, s.nodes), dt, x0, f, f_jac, _rk4_point(dyn, dt, fast), fly, sampler,
                    compiled)
+    setup = dataclasses.replace(setup, rollout=_compiled_terms(fast, setup, memos).get("feedback_rollout"))
     cost, g, g_jac, u0, zones, setup, rows = builder(cfg, aero, setup, zones)
     problem = Problem(x0=setup.x0, N=s.nodes, dynamics=setup.f, dynamics_jac=setup.f_jac, ineq=g, ineq_jac=g_jac,
                       in_domain=in_domain_check(dyn, fast), name=f"OCP {number}", dynamics_point=setup.f_point,

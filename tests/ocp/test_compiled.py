@@ -234,6 +234,8 @@ def test_the_compiled_domain_check_is_the_array_paths(cfg, tfc_aero, number):
 
 def test_the_compiled_t_max_batch_is_the_array_paths(cfg, tfc_aero, strict_aero):
     """OCP 3's T_max and its partials over (z, v, α) compiled against MachTFCAero.trimmed; None where it cannot finish."""
+    from hvtfc.aero.surrogate import MachTFCAero
+    from hvtfc.kernels.tfc_aero import trimmed_t_max_batch_k
     from hvtfc.ocp.compiled import trimmed_t_max
 
     rng = np.random.default_rng(5)
@@ -245,6 +247,12 @@ def test_the_compiled_t_max_batch_is_the_array_paths(cfg, tfc_aero, strict_aero)
     jt = np.asarray(ref.jac["t_max"])
     for col in range(3):
         np.testing.assert_allclose(jac[:, col], jt[col], rtol=0.0, atol=1e-11 * np.abs(jt[col]).max())
+    t_all, jac_all = np.empty(50), np.empty((50, 3))  # the temperature-only pack: the whole pack's T_max exactly
+    assert trimmed_t_max_batch_k(tfc_aero.kernel_pack(), z, v, a, t_all, jac_all)
+    assert np.array_equal(t, t_all) and np.array_equal(jac, jac_all)
+    smooth = MachTFCAero(tfc_aero.vehicle, tfc_aero.atmosphere, tfc_aero.full_tfc, tfc_aero.temperature_tfc,
+                         tfc_aero.trimmed_tfc, tfc_aero.t_sl, smooth_temperature=True)
+    np.testing.assert_allclose(trimmed_t_max(smooth, z, v, a)[0], smooth.trimmed(z, v, a)["t_max"], rtol=1e-12)
     v[7] = 12_000.0  # Mach about 12: outside the strict fit's Mach interval
     assert trimmed_t_max(strict_aero, z, v, a) is None
     assert trimmed_t_max(tfc_aero, z, np.where(np.arange(50) == 3, np.nan, v), a) is None

@@ -76,7 +76,7 @@ class Derivatives:
 
 
 def _finite(a: Array, what: str) -> Array:
-    if not np.all(np.isfinite(a)):
+    if not np.isfinite(a).all():  # (the method: this runs on every array of every iteration)
         raise Reject("numerical", f"non-finite values in {what}")
     return a
 

@@ -93,7 +93,7 @@ def trial(ev: Evaluator, pt: Point, g: Gains, step: float, tau: float, infeasibl
         hfn = ev.terminal_eq(Xn[-1])
     except DomainError as exc:
         raise Reject("domain", str(exc)) from exc
-    if not (math.isfinite(J) and np.all(np.isfinite(hn)) and np.all(np.isfinite(hfn))):
+    if not (math.isfinite(J) and np.isfinite(hn).all() and np.isfinite(hfn).all()):
         raise Reject("numerical", "non-finite cost or equality")
     return Point(Xn, Un, sn, yn, cn, hn, hfn, J, al_terms(hn, hfn, lam_h, lam_f, rho))
 
@@ -166,11 +166,11 @@ def _duals_and_slacks(ev: Evaluator, pt: Point, g: Gains, step: float, tau: floa
         cn = ev.ineq(Xn[:-1], Un)
     except DomainError as exc:
         raise Reject("domain", str(exc)) from exc
-    if not np.all(np.isfinite(cn)):
+    if not np.isfinite(cn).all():
         raise Reject("numerical", "non-finite constraint")
     sn = pt.s + step * g.ks + np.einsum("kpi,ki->kp", g.Ks, dX)
     low = sn < (1.0 - tau) * pt.s
-    if np.any(low):
+    if low.any():
         if not dual_step:
             raise Reject("boundary")
         # IPOPT's separate dual step: the longest fraction of the dual change
@@ -180,10 +180,10 @@ def _duals_and_slacks(ev: Evaluator, pt: Point, g: Gains, step: float, tau: floa
         sn = pt.s + frac * ds
     if infeasible:
         yn = pt.y + step * g.ky + np.einsum("kpi,ki->kp", g.Ky, dX)
-        if np.any(yn < (1.0 - tau) * pt.y):
+        if (yn < (1.0 - tau) * pt.y).any():
             raise Reject("boundary")
     else:
-        if np.any(cn > (1.0 - tau) * pt.c):
+        if (cn > (1.0 - tau) * pt.c).any():
             raise Reject("boundary")
         yn = -cn
     return cn, sn, yn
@@ -224,7 +224,7 @@ def predicted_step_bound(d: Derivatives, pt: Point, g: Gains, tau: float, infeas
     bound = math.inf
     for value, change in pairs:
         shrinking = change < 0.0
-        if np.any(shrinking):
+        if shrinking.any():
             bound = min(bound, float(np.min(tau * value[shrinking] / -change[shrinking])))
     return math.inf if math.isnan(bound) else bound  # a NaN prediction bounds nothing
 
