@@ -167,6 +167,24 @@ def _compiled_terms(fast: CompiledStep | None, setup, memos: tuple[LastBatchMemo
             "dynamics_hess": lambda X, U, k: fast.hessians(X, U, FD_REL_STEP_JAC)}
 
 
+def _on_next_state(pairs, f, f_jac):
+    """Next-state constraints ``(c, c_jac)`` imposed together: :func:`next_state_constraint` of each, stacked
+    as :func:`stack_constraints` does, with the step and its Jacobians looked up once and the stacked
+    state Jacobian chained through them in one product (the same rows, fewer calls per iteration)."""
+
+    def g(X, U, k):
+        Xn, j = f(X, U, k), np.asarray(k) + 1
+        return np.concatenate([np.asarray(c(Xn, j), dtype=float) for c, _ in pairs], axis=1)
+
+    def g_jac(X, U, k):
+        fx, fu = f_jac(X, U, k)
+        Xn, j = f(X, U, k), np.asarray(k) + 1
+        cx = np.concatenate([np.asarray(c_jac(Xn, j), dtype=float) for _, c_jac in pairs], axis=1)
+        return np.matmul(cx, fx), np.matmul(cx, fu)
+
+    return g, g_jac
+
+
 def _at_points(c, c_jac, setup):
     """A node constraint also at the between-node points (:func:`~hvtfc.thesis.flyable.at_points`)."""
     if setup.sampler is None or setup.sampler.size == 0:
@@ -248,14 +266,14 @@ def _ocp2(cfg, aero, setup: _Setup, zones):
     node_zones, between = (zones, None) if setup.fly is None else zones
     zc, zc_jac = zone_constraint(cfg, setup.dyn.n, node_zones)
     dc, dc_jac = trimmed_domain_constraint(cfg, setup.dyn, setup.compiled)
-    pairs = [next_state_constraint(zc, f, zc_jac, f_jac), next_state_constraint(dc, f, dc_jac, f_jac)]
+    pairs = [_on_next_state([(zc, zc_jac), (dc, dc_jac)], f, f_jac)]
     zrows = cr.zone_rows(cfg)
     rows = (*zrows, *cr.TRIM_DOMAIN_ROWS)
     if setup.sampler is not None and setup.sampler.size:
         bz, bz_jac = zone_constraint(cfg, setup.dyn.n, between)
         pairs += [between_constraint(bz, bz_jac, setup.sampler), *_at_points(dc, dc_jac, setup)]
         rows += (*cr.between_rows(zrows, setup.sampler), *cr.between_rows(cr.TRIM_DOMAIN_ROWS, setup.sampler))
-    g, g_jac = stack_constraints(*pairs)
+    g, g_jac = stack_constraints(*pairs) if len(pairs) > 1 else pairs[0]
     return cost, g, g_jac, u0, (np.asarray(node_zones), between), setup, rows
 
 
@@ -264,9 +282,9 @@ def _ocp3(cfg, aero, setup: _Setup, zones):
     s, f, f_jac = cfg.ocp3, setup.f, setup.f_jac
     tc, tc_jac = temperature_constraint(cfg, setup.dyn, setup.compiled)
     dc, dc_jac = trimmed_domain_constraint(cfg, setup.dyn, setup.compiled)
-    g, g_jac = stack_constraints(next_state_constraint(tc, f, tc_jac, f_jac),
-                                 next_state_constraint(dc, f, dc_jac, f_jac),
-                                 *_at_points(tc, tc_jac, setup), *_at_points(dc, dc_jac, setup))
+    pairs = [_on_next_state([(tc, tc_jac), (dc, dc_jac)], f, f_jac), *_at_points(tc, tc_jac, setup),
+             *_at_points(dc, dc_jac, setup)]
+    g, g_jac = stack_constraints(*pairs) if len(pairs) > 1 else pairs[0]
     rows = (*cr.TEMPERATURE_ROWS, *cr.TRIM_DOMAIN_ROWS, *cr.between_rows(cr.TEMPERATURE_ROWS, setup.sampler),
             *cr.between_rows(cr.TRIM_DOMAIN_ROWS, setup.sampler))
     return control_cost(s.weight, setup.dt), g, g_jac, np.zeros((s.nodes - 1, 1)), None, setup, rows

@@ -354,3 +354,39 @@ def test_a_completed_rollout_answers_the_jacobians_bit_for_bit(cfg, tfc_aero, mo
         assert np.array_equal(g, w)
     np.testing.assert_allclose(got[0], ocp.dynamics.rk4_step(Xn[:-1], Un, ocp.dt, jacobian=True)[1],
                                rtol=1e-10, atol=1e-12)
+
+
+@pytest.mark.parametrize("number", [2, 3])
+def test_the_stacked_next_state_rows_are_the_generic_builders(cfg, tfc_aero, number):
+    """OCP 2's and 3's next-state rows, imposed together, against next_state_constraint of each row block
+    stacked by stack_constraints (the generic builders), on the array path's step: the same values and
+    Jacobians."""
+    from hvtfc.ocp.problem import next_state_constraint, stack_constraints
+    from hvtfc.thesis import path_constraints as pc
+    from hvtfc.thesis.zones import zone_masks
+
+    rng = np.random.default_rng(number)
+    first = build_ocp(number, cfg, tfc_aero)
+    dyn, K = first.dynamics, first.problem.N - 1
+    U = first.u0 + _controls(number, rng, K) * 0.05
+    X = np.empty((K + 1, dyn.n))
+    X[0] = first.problem.x0
+    for k in range(K):
+        X[k + 1] = dyn.rk4_step(X[k], U[k], first.dt)
+    zones = zone_masks(cfg, X[:, 0])
+    pb = build_ocp(2, cfg, tfc_aero, zones=zones).problem if number == 2 else first.problem
+    rows = pc.zone_constraint(cfg, dyn.n, zones) if number == 2 else pc.temperature_constraint(cfg, dyn)
+    dc = pc.trimmed_domain_constraint(cfg, dyn)
+
+    def f(A, B, _k):
+        return dyn.rk4_step(A, B, first.dt)
+
+    def f_jac(A, B, _k):
+        return dyn.rk4_step(A, B, first.dt, jacobian=True)[1:]
+
+    g, g_jac = stack_constraints(next_state_constraint(rows[0], f, rows[1], f_jac),
+                                 next_state_constraint(dc[0], f, dc[1], f_jac))
+    nodes = np.arange(K)
+    np.testing.assert_allclose(pb.ineq(X[:-1], U, nodes), g(X[:-1], U, nodes), rtol=1e-12, atol=1e-12)
+    for got, want in zip(pb.ineq_jac(X[:-1], U, nodes), g_jac(X[:-1], U, nodes)):
+        np.testing.assert_allclose(got, want, rtol=1e-10, atol=1e-12 * np.abs(want).max())
