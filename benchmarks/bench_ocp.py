@@ -10,13 +10,18 @@ carried as extra fields. "met" needs the solve to have converged.
 - ``ocp2-ipopt``, ``ocp3-ipopt``: CasADi + IPOPT on the same discrete
   problem (:mod:`benchmarks.casadi_nlp`), OCP 2 on DPIP's settled zone node
   sets; ratio = IPOPT end to end (setup + solve) ÷ DPIP, with both costs.
-  Without the ``bench`` extra these rows say "casadi not installed".
+  The DPIP time of the ratio is timed interleaved with the IPOPT runs
+  (``DPIP_PER_IPOPT`` DPIP solves after each one), so both see the same
+  phase of a machine whose speed drifts; the OCP row's own time is kept
+  beside it (``dpip_row_s``). Without the ``bench`` extra these rows say
+  "casadi not installed".
 """
 
 from __future__ import annotations
 
 import dataclasses
 import statistics
+import time
 
 import numpy as np
 
@@ -33,6 +38,7 @@ TARGETS = {(1, "tfc"): 0.100, (2, "tfc"): 0.100, (3, "tfc"): 0.100,
 WARM_TARGET_S = 0.020
 IPOPT_TARGET_RATIO = 50.0
 COST_REL_TARGET = 1e-3  # the peer's cost within 0.1 %
+DPIP_PER_IPOPT = 5  # DPIP solves timed after each IPOPT run (the ratio's DPIP time)
 
 
 def _stopped(sol) -> str:
@@ -97,7 +103,10 @@ def warm_row(cfg, tfc, sol, repeats) -> dict:
 
 
 def ipopt_row(cfg, number, tfc, sol, t_dpip, repeats) -> dict:
-    """CasADi + IPOPT on OCP ``number`` (2 or 3): ratio = IPOPT end to end ÷ DPIP, both costs."""
+    """CasADi + IPOPT on OCP ``number`` (2 or 3): ratio = IPOPT end to end ÷ DPIP, both costs.
+
+    ``t_dpip`` is the OCP row's DPIP time (reported as ``dpip_row_s``); the ratio's DPIP time
+    is re-measured interleaved with the IPOPT runs."""
     from benchmarks import ocp_formulation as form
 
     rid = f"ocp{number}-ipopt"
@@ -115,13 +124,19 @@ def ipopt_row(cfg, number, tfc, sol, t_dpip, repeats) -> dict:
     guess = rollout(ocp.problem, ocp.u0)
     bounds = form.node_bounds(number, cfg, ocp.dynamics, ocp.problem.N, zones)
     weight = (cfg.ocp2 if number == 2 else cfg.ocp3).weight
-    setups, solves = [], []
-    for _ in range(repeats + 1):  # the first (warm-up) run is not counted, as for DPIP
+    setups, solves, dpip = [], [], []
+    for i in range(repeats + 1):  # the first (warm-up) run is not counted, as for DPIP
         nlp = build_nlp(spec, ocp.problem.x0, ocp.dt, ocp.problem.N, weight, bounds, guess[1:], ocp.u0)
         res = solve_nlp(nlp, ocp.problem.x0)
         setups.append(nlp.setup_s)
         solves.append(res.solve_s)
+        for _ in range(DPIP_PER_IPOPT):
+            t0 = time.perf_counter()
+            solve_ocp(number, cfg, tfc)
+            if i:
+                dpip.append(time.perf_counter() - t0)
     total = statistics.median(a + b for a, b in zip(setups[1:], solves[1:], strict=True))
+    t_row, t_dpip = t_dpip, statistics.median(dpip)
     rel = (sol.result.cost - res.cost) / abs(res.cost)  # DPIP above IPOPT: positive
     extra = {}
     if number == 2:
@@ -134,7 +149,7 @@ def ipopt_row(cfg, number, tfc, sol, t_dpip, repeats) -> dict:
         ipopt_setup_s=statistics.median(setups[1:]), ipopt_solve_s=statistics.median(solves[1:]),
         ipopt_iterations=res.iterations, ipopt_status=res.status,
         converged=bool(res.success and sol.converged), ipopt_success=bool(res.success),
-        dpip_converged=sol.converged, dpip_iterations=len(sol.history["cost"]), **extra,
+        dpip_converged=sol.converged, dpip_iterations=len(sol.history["cost"]), dpip_row_s=t_row, **extra,
     )
 
 
