@@ -443,7 +443,7 @@ def rollout(problem: Problem, U: ArrayLike) -> Array:
 
 
 def next_state_constraint(
-    c: Callable[[Array, NDArray[np.int_]], Any],
+    c: Callable[[Array, NDArray[np.int_]], Any] | Sequence[tuple[Callable, Callable | None]],
     dynamics: StageFn,
     c_jac: Callable[[Array, NDArray[np.int_]], Any] | None = None,
     dynamics_jac: StageFn | None = None,
@@ -460,27 +460,29 @@ def next_state_constraint(
 
     so, with ``dynamics`` as f, the constraint on ``X[k+1]`` has a ``u``-Jacobian at stage ``k``.
     Missing Jacobians (``c_jac``, ``dynamics_jac``) are central differences (``rel_step``); the
-    second partials are not formed (the solver treats them as Gauss-Newton).
+    second partials are not formed (the solver treats them as Gauss-Newton). ``c`` may also be a
+    list of ``(c, c_jac)`` pairs: their rows stacked (as :func:`stack_constraints` would), with
+    one evaluation of the step and its Jacobians and one chain product for all of them.
     """
+    pairs = list(c) if isinstance(c, (list, tuple)) else [(c, c_jac)]
 
     def g(X: Array, U: Array, k: NDArray[np.int_]) -> Array:
-        Xn = np.asarray(dynamics(X, U, k), dtype=float)
-        return np.asarray(c(Xn, np.asarray(k) + 1), dtype=float)
+        Xn, j = np.asarray(dynamics(X, U, k), dtype=float), np.asarray(k) + 1
+        return np.concatenate([np.asarray(ci(Xn, j), dtype=float) for ci, _ in pairs], axis=1)
+
+    def state_jac(ci: Callable, ci_jac: Callable | None, Xn: Array, j: NDArray[np.int_]) -> Array:
+        if ci_jac is not None:
+            return np.asarray(ci_jac(Xn, j), dtype=float)
+        return fd_stage_jacobian(lambda Y, _V, jj: ci(Y, jj), Xn, np.zeros((Xn.shape[0], 0)), j, rel_step)[0]
 
     def g_jac(X: Array, U: Array, k: NDArray[np.int_]) -> tuple[Array, Array]:
-        X = np.asarray(X, dtype=float)
-        U = np.asarray(U, dtype=float)
-        k = np.asarray(k)
+        X, U, k = np.asarray(X, dtype=float), np.asarray(U, dtype=float), np.asarray(k)
         if dynamics_jac is None:
             fx, fu = fd_stage_jacobian(dynamics, X, U, k, rel_step)
         else:
             fx, fu = (np.asarray(a, dtype=float) for a in dynamics_jac(X, U, k))
         Xn = np.asarray(dynamics(X, U, k), dtype=float)
-        if c_jac is None:
-            zero_u = np.zeros((Xn.shape[0], 0))
-            cx, _ = fd_stage_jacobian(lambda Y, _V, j: c(Y, j), Xn, zero_u, k + 1, rel_step)
-        else:
-            cx = np.asarray(c_jac(Xn, k + 1), dtype=float)
+        cx = np.concatenate([state_jac(ci, ci_jac, Xn, k + 1) for ci, ci_jac in pairs], axis=1)
         return np.matmul(cx, fx), np.matmul(cx, fu)
 
     return g, g_jac
@@ -571,8 +573,7 @@ class LastBatchMemo:
 
     def __init__(self, fn: Callable[[Array, Array], Any]) -> None:
         self.fn = fn
-        self.hits = 0
-        self.misses = 0
+        self.hits = self.misses = 0
         self._last: tuple[Array, Array, Any] | None = None
 
     def __call__(self, X: ArrayLike, U: ArrayLike) -> Any:
@@ -590,8 +591,7 @@ class LastBatchMemo:
         return tuple(a.copy() for a in out) if isinstance(out, tuple) else out.copy()
 
     def remember(self, X: ArrayLike, U: ArrayLike, out: Array | tuple[Array, ...]) -> None:
-        """Take ``out`` (an array, or a tuple of them as ``fn`` returns), ``fn``'s own numbers computed
-        elsewhere, as the answer at states ``X`` ``(R, n)``, controls ``U`` ``(R, m)``."""
+        """Take ``out`` (``fn``'s own numbers, computed elsewhere) as the answer at ``X`` ``(R, n)``, ``U`` ``(R, m)``."""
         kept = tuple(np.array(a, dtype=float) for a in out) if isinstance(out, tuple) else np.array(out, dtype=float)
         self._last = (np.array(X, dtype=float), np.array(U, dtype=float), kept)
 

@@ -167,24 +167,6 @@ def _compiled_terms(fast: CompiledStep | None, setup, memos: tuple[LastBatchMemo
             "dynamics_hess": lambda X, U, k: fast.hessians(X, U, FD_REL_STEP_JAC)}
 
 
-def _on_next_state(pairs, f, f_jac):
-    """Next-state constraints ``(c, c_jac)`` imposed together: :func:`next_state_constraint` of each, stacked
-    as :func:`stack_constraints` does, with the step and its Jacobians looked up once and the stacked
-    state Jacobian chained through them in one product (the same rows, fewer calls per iteration)."""
-
-    def g(X, U, k):
-        Xn, j = f(X, U, k), np.asarray(k) + 1
-        return np.concatenate([np.asarray(c(Xn, j), dtype=float) for c, _ in pairs], axis=1)
-
-    def g_jac(X, U, k):
-        fx, fu = f_jac(X, U, k)
-        Xn, j = f(X, U, k), np.asarray(k) + 1
-        cx = np.concatenate([np.asarray(c_jac(Xn, j), dtype=float) for _, c_jac in pairs], axis=1)
-        return np.matmul(cx, fx), np.matmul(cx, fu)
-
-    return g, g_jac
-
-
 def _at_points(c, c_jac, setup):
     """A node constraint also at the between-node points (:func:`~hvtfc.thesis.flyable.at_points`)."""
     if setup.sampler is None or setup.sampler.size == 0:
@@ -266,7 +248,7 @@ def _ocp2(cfg, aero, setup: _Setup, zones):
     node_zones, between = (zones, None) if setup.fly is None else zones
     zc, zc_jac = zone_constraint(cfg, setup.dyn.n, node_zones)
     dc, dc_jac = trimmed_domain_constraint(cfg, setup.dyn, setup.compiled)
-    pairs = [_on_next_state([(zc, zc_jac), (dc, dc_jac)], f, f_jac)]
+    pairs = [next_state_constraint([(zc, zc_jac), (dc, dc_jac)], f, dynamics_jac=f_jac)]
     zrows = cr.zone_rows(cfg)
     rows = (*zrows, *cr.TRIM_DOMAIN_ROWS)
     if setup.sampler is not None and setup.sampler.size:
@@ -282,7 +264,7 @@ def _ocp3(cfg, aero, setup: _Setup, zones):
     s, f, f_jac = cfg.ocp3, setup.f, setup.f_jac
     tc, tc_jac = temperature_constraint(cfg, setup.dyn, setup.compiled)
     dc, dc_jac = trimmed_domain_constraint(cfg, setup.dyn, setup.compiled)
-    pairs = [_on_next_state([(tc, tc_jac), (dc, dc_jac)], f, f_jac), *_at_points(tc, tc_jac, setup),
+    pairs = [next_state_constraint([(tc, tc_jac), (dc, dc_jac)], f, dynamics_jac=f_jac), *_at_points(tc, tc_jac, setup),
              *_at_points(dc, dc_jac, setup)]
     g, g_jac = stack_constraints(*pairs) if len(pairs) > 1 else pairs[0]
     rows = (*cr.TEMPERATURE_ROWS, *cr.TRIM_DOMAIN_ROWS, *cr.between_rows(cr.TEMPERATURE_ROWS, setup.sampler),
