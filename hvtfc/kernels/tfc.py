@@ -44,20 +44,35 @@ def point_axes(domains: np.ndarray, basis, slack: float) -> np.ndarray:
 
 @njit_inline
 def legendre_flat(z, n, order, out, base, stride):
-    """``out[base + m·stride + k]`` = d^m P_k/dz^m at one z for k < n, m ≤ order (the array path's recurrences)."""
+    """``out[base + m·stride + k]`` = d^m P_k/dz^m at one z for k < n, m ≤ order (``order`` ≤ 2).
+
+    Bonnet's recurrence and the two-term derivative recurrences of the array
+    path, in its arithmetic; the last two terms of each stay in registers (a
+    recurrence read back from memory waits on its own stores).
+    """
     out[base] = 1.0
     for m in range(1, order + 1):
         out[base + m * stride] = 0.0
     if n == 1:
         return
     out[base + 1] = z
-    for m in range(1, order + 1):
-        out[base + m * stride + 1] = 1.0 if m == 1 else 0.0
+    if order >= 1:
+        out[base + stride + 1] = 1.0
+    if order >= 2:
+        out[base + 2 * stride + 1] = 0.0
+    p_prev, p_cur, d_prev, d_cur, s_prev, s_cur = 1.0, z, 0.0, 1.0, 0.0, 0.0
     for k in range(1, n - 1):
-        out[base + k + 1] = (z * out[base + k]) * ((2 * k + 1) / (k + 1)) - out[base + k - 1] * (k / (k + 1))
-        for m in range(1, order + 1):
-            at = base + m * stride
-            out[at + k + 1] = out[at - stride + k] * (2 * k + 1) + out[at + k - 1]
+        p_next = (z * p_cur) * ((2 * k + 1) / (k + 1)) - p_prev * (k / (k + 1))
+        out[base + k + 1] = p_next
+        if order >= 1:
+            d_next = p_cur * (2 * k + 1) + d_prev
+            out[base + stride + k + 1] = d_next
+            if order >= 2:
+                s_next = d_cur * (2 * k + 1) + s_prev
+                out[base + 2 * stride + k + 1] = s_next
+                s_prev, s_cur = s_cur, s_next
+            d_prev, d_cur = d_cur, d_next
+        p_prev, p_cur = p_cur, p_next
 
 
 @njit
@@ -144,26 +159,30 @@ def _ids_set(W, o_ids, kmax, c, k, a, b):
 
 @njit_inline
 def _first_axis(xi, rows, buf, n0, size, nmax, order):
-    """The first input's contraction: one pass over ξ for every order up to ``order``, into ``buf``."""
+    """The first input's contraction: one pass over ξ for every order up to ``order``, into ``buf``.
+
+    The inner loops index views by their own counter, which the compiler can vectorise.
+    """
     for t in range((order + 1) * size):
         buf[t] = 0.0
+    b0, b1 = buf[0:size], buf[size:2 * size]
     for i in range(n0):
         base = i * size
         if order == 0:
             r0 = rows[i]
             for s in range(size):
-                buf[s] += r0 * xi[base + s]
+                b0[s] += r0 * xi[base + s]
         elif order == 1:  # each ξ entry loaded once for the value and the first partial
             r0, r1 = rows[i], rows[nmax + i]
             for s in range(size):
                 v = xi[base + s]
-                buf[s] += r0 * v
-                buf[size + s] += r1 * v
+                b0[s] += r0 * v
+                b1[s] += r1 * v
         else:
             for o in range(order + 1):
-                r, off = rows[o * nmax + i], o * size
+                r, bo = rows[o * nmax + i], buf[o * size:(o + 1) * size]
                 for s in range(size):
-                    buf[off + s] += r * xi[base + s]
+                    bo[s] += r * xi[base + s]
 
 
 @njit_inline
@@ -178,12 +197,14 @@ def _next_axis(rows, buf, W, o_ids, kmax, ks, j, n, size, nmax, order, k_now, cu
         off_in = src + k * size * n
         for o in range(order - used + 1):
             off = dst + k_new * size
+            bd = buf[off:off + size]
             for s in range(size):
-                buf[off + s] = 0.0
+                bd[s] = 0.0
             for i in range(n):
                 r, base = rows[(3 * j + o) * nmax + i], off_in + i * size
+                bs = buf[base:base + size]
                 for s in range(size):
-                    buf[off + s] += r * buf[base + s]
+                    bd[s] += r * bs[s]
             a, b = a0, b0
             if o >= 1:
                 if a < 0:
@@ -213,9 +234,25 @@ def fit_eval(AX, o_ax, XI, o_xi, d, n_out, strict, order, W, w0):
     Legendre values and derivatives of each input by the array path's recurrences, then ξ
     contracted one axis at a time, first input first; after axis j there is one partial
     tensor per multi-index of derivative orders over axes 0..j (total order ≤ ``order``),
-    so value + gradient costs two passes over ξ. Only the arrays cross calls, as offsets:
-    a call passing views costs more than a small fit's arithmetic.
+    so value + gradient costs two passes over ξ. A two-input fit (the trimmed and
+    temperature fits, in every step of the zero-moment model) takes the second axis
+    as one dot product per output and tensor (:func:`_second_axis_of_two`), the same
+    sums in the same order as the general contraction (:func:`fit_eval_generic`),
+    so the same numbers to the bit, at about 0.6 of its time. Only the arrays cross
+    calls, as offsets: a call passing views costs more than a small fit's arithmetic.
     """
+    return _fit_eval(AX, o_ax, XI, o_xi, d, n_out, strict, order, W, w0, d == 2)
+
+
+@njit
+def fit_eval_generic(AX, o_ax, XI, o_xi, d, n_out, strict, order, W, w0):
+    """:func:`fit_eval` by the general contraction for every ``d``, two inputs included (the
+    reference its two-input path is held to, bit for bit)."""
+    return _fit_eval(AX, o_ax, XI, o_xi, d, n_out, strict, order, W, w0, False)
+
+
+@njit_inline
+def _fit_eval(AX, o_ax, XI, o_xi, d, n_out, strict, order, W, w0, two):
     nmax, size = 1, n_out
     for j in range(d):
         nj = int(AX[o_ax + 5 * j + 4])
@@ -224,9 +261,7 @@ def fit_eval(AX, o_ax, XI, o_xi, d, n_out, strict, order, W, w0):
             size *= nj
     kmax = 1 + d + d * (d + 1) // 2
     o_val = w0 + d
-    o_grad = o_val + n_out
-    o_hess = o_grad + n_out * d
-    o_rows = o_hess + n_out * d * d
+    o_rows = o_val + n_out * (1 + d + d * d)
     o_ids = o_rows + 3 * d * nmax
     o_work = o_ids + 4 * kmax
     ks = kmax * size
@@ -242,6 +277,9 @@ def fit_eval(AX, o_ax, XI, o_xi, d, n_out, strict, order, W, w0):
     xi, rows = XI[o_xi:o_xi + n0 * size], W[o_rows:o_ids]
     buf = W[o_work:o_work + 2 * ks]
     _first_axis(xi, rows, buf, n0, size, nmax, order)
+    if two:
+        _second_axis_of_two(AX, o_ax, rows, buf, W, o_val, n_out, size, nmax, order)
+        return True
     for o in range(order + 1):  # ids (a, b): the derivative axes of each partial tensor (a ≤ b, -1: none)
         _ids_set(W, o_ids, kmax, 0, o, -1 if o == 0 else 0, 0 if o == 2 else -1)
     k_now, cur = order + 1, 0
@@ -250,7 +288,15 @@ def fit_eval(AX, o_ax, XI, o_xi, d, n_out, strict, order, W, w0):
         size //= n
         k_now = _next_axis(rows, buf, W, o_ids, kmax, ks, j, n, size, nmax, order, k_now, cur)
         cur = 1 - cur
-    res = cur * ks
+    _write_results(AX, o_ax, buf, W, o_ids, kmax, cur * ks, cur, k_now, d, n_out, o_val)
+    return True
+
+
+@njit_inline
+def _write_results(AX, o_ax, buf, W, o_ids, kmax, res, cur, k_now, d, n_out, o_val):
+    """The general contraction's last tensors into the values, gradient and Hessian (per input unit)."""
+    o_grad = o_val + n_out
+    o_hess = o_grad + n_out * d
     for k in range(k_now):
         a, b = _ids_get(W, o_ids, kmax, cur, 0, k), _ids_get(W, o_ids, kmax, cur, 1, k)
         for o in range(n_out):
@@ -263,7 +309,37 @@ def fit_eval(AX, o_ax, XI, o_xi, d, n_out, strict, order, W, w0):
                 h = r * (AX[o_ax + 5 * a + 1] * AX[o_ax + 5 * b + 1])
                 W[o_hess + (o * d + a) * d + b] = h
                 W[o_hess + (o * d + b) * d + a] = h
-    return True
+
+
+@njit_inline
+def _dot_rows(rows, r0, buf, t0, n, n_out):
+    """``Σ_i rows[r0 + i] · buf[t0 + i · n_out]`` for i < n, summed from 0 in the order of i."""
+    acc = 0.0
+    for i in range(n):
+        acc += rows[r0 + i] * buf[t0 + i * n_out]
+    return acc
+
+
+@njit_inline
+def _second_axis_of_two(AX, o_ax, rows, buf, W, o_val, n_out, size, nmax, order):
+    """A two-input fit's second axis: each output's value, gradient and Hessian as dot products of
+    input 1's Legendre rows with the first axis's tensors ``buf[o · size:]`` (o: the order along input 0)."""
+    d, r1 = 2, 3 * nmax  # input 1's rows of order m start at rows[r1 + m · nmax]
+    o_grad = o_val + n_out
+    o_hess = o_grad + n_out * d
+    s0, s1 = AX[o_ax + 1], AX[o_ax + 6]
+    n = int(AX[o_ax + 9])
+    for o in range(n_out):
+        W[o_val + o] = _dot_rows(rows, r1, buf, o, n, n_out)
+        if order >= 1:
+            W[o_grad + o * d] = _dot_rows(rows, r1, buf, size + o, n, n_out) * s0
+            W[o_grad + o * d + 1] = _dot_rows(rows, r1 + nmax, buf, o, n, n_out) * s1
+        if order >= 2:
+            h = _dot_rows(rows, r1 + nmax, buf, size + o, n, n_out) * (s0 * s1)
+            W[o_hess + o * d * d] = _dot_rows(rows, r1, buf, 2 * size + o, n, n_out) * (s0 * s0)
+            W[o_hess + o * d * d + 1] = h
+            W[o_hess + o * d * d + 2] = h
+            W[o_hess + o * d * d + 3] = _dot_rows(rows, r1 + 2 * nmax, buf, o, n, n_out) * (s1 * s1)
 
 
 @njit
@@ -400,5 +476,5 @@ def derivatives_one(axes, xi_t: np.ndarray, values, strict: bool, order: int = 1
     return val, grad, hess
 
 
-__all__ = ["derivatives_k", "derivatives_one", "fit_eval", "fit_work_size", "legendre_flat", "legendre_one",
+__all__ = ["derivatives_k", "derivatives_one", "fit_eval", "fit_eval_generic", "fit_work_size", "legendre_flat", "legendre_one",
            "pack_views", "point_axes", "point_into_k", "point_pack", "values_k", "values_one"]

@@ -279,6 +279,28 @@ def test_tfc_derivatives_match_evaluate(basis, doms):
                 np.testing.assert_array_equal(g, w)
 
 
+@pytest.mark.parametrize("basis, n_out", [((6, 6), 2), ((10, 10), 3), ((1, 5), 1), ((5, 1), 2), ((3, 8), 6)])
+def test_two_input_fits_equal_the_general_contraction_to_the_bit(basis, n_out):
+    """The two-input path of fit_eval (the trimmed and temperature fits) sums what the general
+    contraction sums, in the same order: values, gradient and Hessian equal to the bit."""
+    rng_l = np.random.default_rng(sum(basis) * 10 + n_out)
+    doms = np.array([(3.0, 7.0), (-0.1, 0.21)])
+    axes = ktfc.point_axes(doms, basis, DOMAIN_SLACK)
+    xi_t = rng_l.standard_normal((basis[0] * basis[1], n_out))
+    size = 2 + ktfc.fit_work_size(axes[:, 4], n_out)
+    filled = {0: n_out, 1: n_out * 3, 2: n_out * 7}  # values, + gradient (n_out, 2), + Hessian (n_out, 2, 2)
+    for p in np.vstack([rng_l.uniform(doms[:, 0], doms[:, 1], (30, 2)), doms[:, 0], doms[:, 1]]):
+        for order in (0, 1, 2):
+            outs = []
+            for kernel in (ktfc.fit_eval, ktfc.fit_eval_generic):
+                W = np.zeros(size)
+                W[:2] = p
+                assert kernel(axes.reshape(-1), 0, xi_t.reshape(-1), 0, 2, n_out, True, order, W, 0)
+                outs.append(W[2:2 + filled[order]].copy())
+            np.testing.assert_array_equal(outs[0], outs[1])
+            assert np.all(np.isfinite(outs[0]))
+
+
 def test_tfc_derivatives_fall_back_where_the_array_path_raises(surrogate):
     axes = ktfc.point_axes(surrogate.domains, surrogate.basis, DOMAIN_SLACK)
     for p, strict in (([8.0, 0.0, 0.0], True), ([math.nan, 0.0, 0.0], False), ([5.0, math.inf, 0.0], False),
