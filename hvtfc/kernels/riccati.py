@@ -1,13 +1,18 @@
 """The backward-pass recursion of DPIP (compiled): one Riccati-like sweep k = K-1 .. 0.
 
-The kernel of :func:`hvtfc.ocp.dpip.backward._sweep` on the matrices it is
-given (any problem: the stage terms are formed by the numpy code before it).
-Per node, in ``z = (x, u)`` blocks::
+The kernel of :func:`hvtfc.ocp.dpip.backward.backward` on the matrices it is
+given (any problem: the cost, dynamics and inequality partials come from the
+problem's functions). Per node, in ``z = (x, u)`` blocks, with the
+inequalities ``c ≤ 0`` (duals ``s``, slacks ``y``, barrier ``μ``) folded in::
 
+    r̂ = s (c + y) − (s y − μ),   Σ = s / y
+    q_z += c_zᵀ (r̂ / y),          q_zz += c_zᵀ Σ c_z
     Q_z  = q_z + F_zᵀ V_x,        Q_zz = q_zz + F_zᵀ V_xx F_z (+ V_x · f_zz, full Hessians)
     [k K] = -(Q_uu + reg I)⁻¹ [Q_u  Q_ux],   dV += kᵀQ_u + ½ kᵀQ_uu k
     V_x  = Q_x + Kᵀ(Q_u + Q_uu k) + Q_xu k,  V_xx = sym(Q_xx + Q_xu K + (Q_xu K)ᵀ + Kᵀ Q_uu K)
 
+and the duals' and slacks' gains from the controls' (:func:`_dual_gains`).
+:func:`hvtfc.ocp.dpip.backward.backward_numpy` is the numpy reference.
 The factorisation test is a Cholesky of ``Q_uu + reg I`` (a pivot that is
 not positive, or NaN, fails: LAPACK's rule, on the lower triangle as numpy's);
 the solve is Gaussian elimination with partial pivoting on the whole matrix
@@ -131,19 +136,89 @@ def _value_update(qz, qzz, kk, kmat, n, vx, vxx):
     return dv
 
 
+@njit_inline
+def _node_terms(k, qx, qu, qxx, qxu, quu, fx, fu, cx, cu, s, y, c, mu, qz, qzz, fz, cz, rh, w, sig):
+    """Node ``k``'s stage terms in ``z = (x, u)`` blocks into ``qz``, ``qzz``, ``fz`` (and ``r̂``, ``r̂/y``, ``Σ``):
+    the cost terms with the inequalities folded in, ``Q_z += c_zᵀ r̂/y``, ``Q_zz += c_zᵀ Σ c_z``."""
+    n, m, p = qx.shape[1], qu.shape[1], s.shape[1]
+    for i in range(n):
+        qz[i] = qx[k, i]
+        for j in range(n):
+            qzz[i, j] = qxx[k, i, j]
+            fz[i, j] = fx[k, i, j]
+        for a in range(m):
+            qzz[i, n + a] = qxu[k, i, a]
+            qzz[n + a, i] = qxu[k, i, a]
+            fz[i, n + a] = fu[k, i, a]
+    for a in range(m):
+        qz[n + a] = qu[k, a]
+        for b in range(m):
+            qzz[n + a, n + b] = quu[k, a, b]
+    for q in range(p):  # r̂ = s (c + y) − (s y − μ), Σ = s / y
+        sq, yq = s[k, q], y[k, q]
+        rh[q] = sq * (c[k, q] + yq) - (sq * yq - mu)
+        w[q] = rh[q] / yq
+        sig[q] = sq / yq
+        for i in range(n):
+            cz[q, i] = cx[k, q, i]
+        for a in range(m):
+            cz[q, n + a] = cu[k, q, a]
+    nz = n + m
+    for i in range(nz):
+        acc = 0.0
+        for q in range(p):
+            acc += cz[q, i] * w[q]
+        qz[i] += acc
+        for j in range(nz):
+            acc = 0.0
+            for q in range(p):
+                acc += cz[q, i] * (cz[q, j] * sig[q])
+            qzz[i, j] += acc
+
+
+@njit_inline
+def _dual_gains(k, ku, kmat, cx, cu, s, y, c, rh, sig, ks, Ks, ky, Ky):
+    """Node ``k``'s dual and slack gains from its control gains: with ``c_u k`` and ``c_x + c_u K``,
+    ``k_s = (r̂ + s c_u k)/y``, ``K_s = Σ (c_x + c_u K)``, ``k_y = −(c + y) − c_u k``, ``K_y = −(c_x + c_u K)``."""
+    m, n, p = ku.shape[1], kmat.shape[2], s.shape[1]
+    for q in range(p):
+        cuk = 0.0
+        for a in range(m):
+            cuk += cu[k, q, a] * ku[k, a]
+        yq = y[k, q]
+        ks[k, q] = (rh[q] + s[k, q] * cuk) / yq
+        ky[k, q] = -(c[k, q] + yq) - cuk
+        for j in range(n):
+            acc = cx[k, q, j]
+            for a in range(m):
+                acc += cu[k, q, a] * kmat[k, a, j]
+            Ks[k, q, j] = sig[q] * acc
+            Ky[k, q, j] = -acc
+
+
 @njit
-def sweep_k(qz_all, qzz_all, fz_all, fzz_all, has_fzz, vx0, vxx0, reg, ku, kmat_all):
-    """(status, dV): the sweep over K nodes, gains into ``ku`` ``(K, m)`` and ``kmat_all`` ``(K, m, n)``."""
-    nk, n, nz = fz_all.shape
-    m = nz - n
+def sweep_k(qx, qu, qxx, qxu, quu, fx, fu, fzz_all, has_fzz, cx, cu, s, y, c, mu, vx0, vxx0, reg,
+            ku, kmat_all, ks, Ks, ky, Ky):
+    """(status, dV): the whole backward pass over K nodes, the inequalities folded in at each node.
+
+    The stage terms (``qx`` ``(K, n)``, ``qu`` ``(K, m)``, ``qxx``, ``qxu``, ``quu``), the
+    dynamics Jacobians (``fx``, ``fu``; ``fzz_all`` ``(K, n, nz²)`` when ``has_fzz``), the
+    inequality Jacobians ``cx`` ``(K, p, n)``, ``cu`` ``(K, p, m)`` with duals ``s``, slacks
+    ``y`` and values ``c`` ``(K, p)`` at barrier ``mu``; the terminal ``vx0``, ``vxx0``. Writes
+    the control gains ``ku`` ``(K, m)``, ``kmat_all`` ``(K, m, n)`` and the dual and slack gains
+    ``ks``, ``ky`` ``(K, p)``, ``Ks``, ``Ky`` ``(K, p, n)``.
+    """
+    nk, n = qx.shape
+    m, p = qu.shape[1], s.shape[1]
+    nz = n + m
     vx, vxx = vx0.copy(), vxx0.copy()
-    qz, qzz = np.empty(nz), np.empty((nz, nz))
+    qz, qzz, fz = np.empty(nz), np.empty((nz, nz)), np.empty((n, nz))
+    cz, rh, w, sig = np.empty((p, nz)), np.empty(p), np.empty(p), np.empty(p)
     tmp, h, rhs, lfac = np.empty((n, nz)), np.empty((m, m)), np.empty((m, n + 1)), np.zeros((m, m))
     dv = 0.0
     for k in range(nk - 1, -1, -1):
-        qz[:] = qz_all[k]
-        qzz[:, :] = qzz_all[k]
-        _q_terms(qz, qzz, fz_all[k], fzz_all[k if has_fzz else 0], has_fzz, vx, vxx, tmp)
+        _node_terms(k, qx, qu, qxx, qxu, quu, fx, fu, cx, cu, s, y, c, mu, qz, qzz, fz, cz, rh, w, sig)
+        _q_terms(qz, qzz, fz, fzz_all[k if has_fzz else 0], has_fzz, vx, vxx, tmp)
         for a in range(m):
             for b in range(m):
                 h[a, b] = qzz[n + a, n + b] + (reg if a == b else 0.0)
@@ -158,15 +233,11 @@ def sweep_k(qz_all, qzz_all, fz_all, fzz_all, has_fzz, vx0, vxx0, reg, ku, kmat_
             for j in range(n):
                 kmat_all[k, a, j] = -rhs[a, 1 + j]
         dv += _value_update(qz, qzz, ku[k], kmat_all[k], n, vx, vxx)
-    for v in ku.ravel():
-        if not math.isfinite(v):
-            return 2, dv
-    for v in kmat_all.ravel():
-        if not math.isfinite(v):
-            return 2, dv
-    for v in vxx.ravel():
-        if not math.isfinite(v):
-            return 2, dv
+        _dual_gains(k, ku, kmat_all, cx, cu, s, y, c, rh, sig, ks, Ks, ky, Ky)
+    for arr in (ku.ravel(), kmat_all.ravel(), vxx.ravel()):
+        for v in arr:
+            if not math.isfinite(v):
+                return 2, dv
     return 0, dv
 
 

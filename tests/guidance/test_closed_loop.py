@@ -7,7 +7,7 @@ import dataclasses
 import numpy as np
 import pytest
 
-from hvtfc.dynamics import IV, IX, IZ
+from hvtfc.dynamics import IALPHA, IQ, ITHETA, IV, IX, IZ
 from hvtfc.errors import HvtfcError, InputError
 from hvtfc.guidance import DispersionSpec, draw, run_case
 from hvtfc.thesis.closed_loop import fly_case
@@ -114,8 +114,11 @@ def _fly_both(plant, x, k, u, X):
 
 def test_the_compiled_plant_flies_the_python_steps(ocp2_payload):
     """hvtfc.kernels.plant against the Python RK4 of Plant: the dispersed zero-moment and full-state
-    plants in a wind agree to the last bits (measured 1.2e-16 relative), and where the Python steps
-    raise (leaving the domain, a non-positive dispersed temperature) the compiled path raises the same."""
+    plants in a wind agree to the last bits, and where the Python steps raise (leaving the domain, a
+    non-positive dispersed temperature) the compiled path raises the same. The angles (θ, α [rad],
+    Q [rad/s]) are compared relative to at least 0.01: α is the sum of rates ~1e-2 rad/s that nearly
+    cancel, so an α of 1e-3 carries their rounding (measured 2.4e-18 rad; 2.4e-16 of 0.01, 1.2e-16
+    relative elsewhere)."""
     from hvtfc.thesis.closed_loop import plant_for
 
     c = ocp2_payload.cfg.closed_loop
@@ -133,7 +136,9 @@ def test_the_compiled_plant_flies_the_python_steps(ocp2_payload):
                     errors.append(a)
                     continue
                 np.testing.assert_array_equal(a[1], b[1])
-                worst = max(worst, float(np.max(np.abs(a[0] - b[0]) / np.abs(b[0]))))
+                floor = np.zeros(b[0].shape[1])
+                floor[[ITHETA, IALPHA, *([IQ] if b[0].shape[1] > IQ else [])]] = 0.01  # rad, rad/s
+                worst = max(worst, float(np.max(np.abs(a[0] - b[0]) / np.maximum(np.abs(b[0]), floor))))
                 compared += 1
     assert compared >= 9 and worst <= 1e-15, (compared, worst)
     assert any("left its domain" in e for e in errors)  # the full-state elevons above leave the alpha range

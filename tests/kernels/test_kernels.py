@@ -8,6 +8,7 @@ much larger terms (pitching moments) get an absolute floor of 1e-12 of the
 terms' scale, stated where used.
 """
 
+import dataclasses
 import math
 import re
 
@@ -484,28 +485,39 @@ def test_compiled_trajectory_equals_the_float_kernel_loop(tfc_aero, cfg, model, 
 
 
 # ------------------------------------------------------------- the compiled DPIP sweep
-@pytest.mark.parametrize("n, m, full", [(5, 1, False), (4, 2, True), (6, 1, True)])
-def test_riccati_sweep_matches_the_numpy_sweep(n, m, full):
-    from hvtfc.ocp.dpip.backward import CholeskyFailure, _StageTerms, _sweep, _sweep_numpy
+@pytest.mark.parametrize("n, m, p, full", [(5, 1, 6, False), (4, 2, 3, True), (6, 1, 0, True), (5, 1, 0, False)])
+def test_compiled_backward_pass_matches_the_numpy_pass(n, m, p, full):
+    """The one compiled sweep (stage terms with the inequalities folded in, gains, dual and slack
+    gains) against the numpy pass (vectorised stage terms, then a node loop with numpy's Cholesky
+    and solve): the same numbers up to summation order (measured: 6e-14 relative at worst)."""
+    from hvtfc.ocp.dpip.backward import CholeskyFailure, Quad, backward, backward_numpy
+    from hvtfc.ocp.dpip.evaluation import Derivatives
 
-    r = np.random.default_rng(n * 10 + m)
+    r = np.random.default_rng(n * 100 + m * 10 + p)
     K, nz = 30, n + m
     a = r.standard_normal((K, nz, nz))
     qzz = np.einsum("kij,klj->kil", a, a) + 0.1 * np.eye(nz)
-    fz = np.concatenate([np.eye(n) + 0.05 * r.standard_normal((K, n, n)), r.standard_normal((K, n, m))], axis=2)
-    fzz = 1e-3 * r.standard_normal((K, n, nz * nz)) if full else None
-    t = _StageTerms(r.standard_normal((K, nz)), qzz, fz, np.ascontiguousarray(np.swapaxes(fz, 1, 2)), fzz,
-                    None, None)
-    vx, vxx = r.standard_normal(n), np.eye(n)
-    got, want = _sweep(t, vx, vxx, 1e-6), _sweep_numpy(t, vx, vxx, 1e-6)
-    for g, w in zip(got[:2], want[:2]):
-        np.testing.assert_allclose(g, w, rtol=1e-10, atol=1e-12 * np.abs(w).max())
-    assert got[2] == pytest.approx(want[2], rel=1e-10)
-    bad = _StageTerms(t.Qz, -qzz, fz, t.FzT, fzz, None, None)  # not positive definite: both fail
-    with pytest.raises(CholeskyFailure):
-        _sweep_numpy(bad, vx, -vxx * 0, 0.0)
-    with pytest.raises(CholeskyFailure):
-        _sweep(bad, vx, -vxx * 0, 0.0)
+    fx, fu = np.eye(n) + 0.05 * r.standard_normal((K, n, n)), r.standard_normal((K, n, m))
+    second = [1e-3 * r.standard_normal(sh) for sh in ((K, n, n, n), (K, n, n, m), (K, n, m, m))] if full else [None] * 3
+    cx, cu = r.standard_normal((K, p, n)), r.standard_normal((K, p, m))
+    s, y = r.uniform(0.1, 2.0, (K, p)), r.uniform(0.1, 2.0, (K, p))
+    c = -y + 0.01 * r.standard_normal((K, p))  # the infeasible variant: c + y small, not zero
+    d = Derivatives(fx, fu, *second, np.zeros((K, n)), np.zeros((K, m)), qzz[:, :n, :n],
+                    qzz[:, :n, n:], qzz[:, n:, n:], cx, cu, None, None, None, np.zeros((K, 0)), np.zeros((K, 0, n)),
+                    np.zeros((K, 0, m)), np.zeros(n), np.eye(n), np.zeros(0), np.zeros((0, n)))
+    Q = Quad(r.standard_normal((K, n)), r.standard_normal((K, m)), qzz[:, :n, :n], qzz[:, :n, n:], qzz[:, n:, n:],
+             r.standard_normal(n), np.eye(n))
+    got, want = backward(d, Q, s, y, c, 0.05, 1e-6, full), backward_numpy(d, Q, s, y, c, 0.05, 1e-6, full)
+    for name in ("ku", "Ku", "ks", "Ks", "ky", "Ky"):
+        g, w = getattr(got, name), getattr(want, name)
+        assert g.shape == w.shape
+        np.testing.assert_allclose(g, w, rtol=1e-12, atol=1e-13 * max(1.0, np.abs(w).max(initial=0.0)))
+    assert got.dV == pytest.approx(want.dV, rel=1e-12)
+    bad = Quad(Q.qx, Q.qu, -Q.qxx, -Q.qxu, -Q.quu - 10.0 * np.eye(m), Q.Vx, 0.0 * Q.Vxx)
+    d_bad = dataclasses.replace(d, lxx=-d.lxx, cx=0.0 * cx, cu=0.0 * cu)  # not positive definite: both fail
+    for run in (backward, backward_numpy):
+        with pytest.raises(CholeskyFailure):
+            run(d_bad, bad, s, y, c, 0.05, 0.0, full)
 
 
 def test_compile_all_calls_every_kernel():

@@ -23,7 +23,7 @@ from hvtfc.ocp.dpip.evaluation import Derivatives
 from hvtfc.ocp.dpip.iterate import Point
 from hvtfc.ocp.dpip.options import Options
 
-__all__ = ["CholeskyFailure", "Gains", "Quad", "augment", "backward", "next_regularisation",
+__all__ = ["CholeskyFailure", "Gains", "Quad", "augment", "backward", "backward_numpy", "next_regularisation",
            "regularised_backward", "stationarity"]
 
 Array = NDArray[np.float64]
@@ -118,7 +118,6 @@ class _StageTerms:
 
 def _stage_terms(d: Derivatives, Q: Quad, s: Array, y: Array, c: Array, mu: float,
                  full: bool) -> _StageTerms:
-    K, n, m = d.fu.shape[0], d.fx.shape[1], d.fu.shape[2]
     Qz_f = np.concatenate([Q.qx, Q.qu], axis=1)  # (K, nz)
     Qzz_f = np.concatenate([np.concatenate([Q.qxx, Q.qxu], axis=2),
                             np.concatenate([np.swapaxes(Q.qxu, 1, 2), Q.quu], axis=2)], axis=1)
@@ -131,35 +130,17 @@ def _stage_terms(d: Derivatives, Q: Quad, s: Array, y: Array, c: Array, mu: floa
         Qzz_f = Qzz_f + np.matmul(np.swapaxes(cz, 1, 2), cz * sig[:, :, None])  # Σ_p cz_pi σ_p cz_pj
     Fz = np.concatenate([d.fx, d.fu], axis=2)  # (K, n, nz)
     FzT = np.ascontiguousarray(np.swapaxes(Fz, 1, 2))
-    fzz = None
-    if full and d.fxx is not None:
-        fzz = np.concatenate([np.concatenate([d.fxx, d.fxu], axis=3),
-                              np.concatenate([np.swapaxes(d.fxu, 2, 3), d.fuu], axis=3)], axis=2)
-        nz = n + m
-        fzz = np.ascontiguousarray(fzz.reshape(K, n, nz * nz))
-    return _StageTerms(Qz_f, Qzz_f, Fz, FzT, fzz, sig, rhat)
+    return _StageTerms(Qz_f, Qzz_f, Fz, FzT, _second_dynamics(d, full), sig, rhat)
 
 
-def _sweep(t: _StageTerms, Vx: Array, Vxx: Array, reg: float) -> tuple[Array, Array, float]:
-    """The sequential loop ``k = K-1 .. 0``: control gains and the predicted decrease.
-
-    Compiled (:func:`hvtfc.kernels.riccati.sweep_k`) on the matrices it is
-    given; :func:`_sweep_numpy` is the reference it is tested against.
-    """
-    K, n, nz = t.Fz.shape
-    ku, Ku = np.empty((K, nz - n)), np.empty((K, nz - n, n))
-    has_fzz = t.fzz is not None
-    fzz = t.fzz if has_fzz else np.zeros((1, n, nz * nz))
-    c = np.ascontiguousarray
-    try:
-        status, dV = sweep_k(c(t.Qz, dtype=float), c(t.Qzz, dtype=float), c(t.Fz, dtype=float),
-                             c(fzz, dtype=float), has_fzz, c(Vx, dtype=float), c(Vxx, dtype=float),
-                             float(reg), ku, Ku)
-    except FLOAT_ERRORS as exc:  # only when the kernels run as Python (NUMBA_DISABLE_JIT)
-        raise CholeskyFailure from exc
-    if status != 0:
-        raise CholeskyFailure
-    return ku, Ku, float(dV)
+def _second_dynamics(d: Derivatives, full: bool) -> Array | None:
+    """The dynamics' second partials in ``z = (x, u)`` blocks ``(K, n, nz · nz)`` (None: not used)."""
+    if not (full and d.fxx is not None):
+        return None
+    K, n, m = d.fu.shape
+    fzz = np.concatenate([np.concatenate([d.fxx, d.fxu], axis=3),
+                          np.concatenate([np.swapaxes(d.fxu, 2, 3), d.fuu], axis=3)], axis=2)
+    return np.ascontiguousarray(fzz.reshape(K, n, (n + m) ** 2), dtype=float)
 
 
 def _sweep_numpy(t: _StageTerms, Vx: Array, Vxx: Array, reg: float) -> tuple[Array, Array, float]:
@@ -205,6 +186,10 @@ def backward(d: Derivatives, Q: Quad, s: Array, y: Array, c: Array, mu: float, r
              full: bool) -> Gains:
     """One backward pass with regularisation ``reg``; raises :class:`CholeskyFailure`.
 
+    One compiled sweep (:func:`hvtfc.kernels.riccati.sweep_k`) forms each node's stage terms,
+    its gains and its duals' and slacks' gains; :func:`backward_numpy` is the reference it is
+    tested against.
+
     Args:
         d: the derivative bundle at the current trajectory.
         Q: the cost partials (:func:`augment`'s :class:`Quad`: ``qx (N-1, n)``, ``qu (N-1, m)``, ...).
@@ -215,8 +200,34 @@ def backward(d: Derivatives, Q: Quad, s: Array, y: Array, c: Array, mu: float, r
         reg: regularisation added to Q_uu.
         full: keep the second-order dynamics terms (``hessian="full"``).
     """
+    K, n, m = d.fu.shape
+    p = c.shape[1]
+    fzz = _second_dynamics(d, full)
+    has_fzz = fzz is not None
+    if fzz is None:
+        fzz = np.zeros((1, n, (n + m) ** 2))
+    ku, Ku = np.empty((K, m)), np.empty((K, m, n))
+    ks, Ks, ky, Ky = np.empty((K, p)), np.empty((K, p, n)), np.empty((K, p)), np.empty((K, p, n))
+    a = np.ascontiguousarray
+    try:
+        status, dV = sweep_k(a(Q.qx, dtype=float), a(Q.qu, dtype=float), a(Q.qxx, dtype=float),
+                             a(Q.qxu, dtype=float), a(Q.quu, dtype=float), a(d.fx, dtype=float),
+                             a(d.fu, dtype=float), fzz, has_fzz, a(d.cx, dtype=float), a(d.cu, dtype=float),
+                             a(s, dtype=float), a(y, dtype=float), a(c, dtype=float), float(mu),
+                             a(Q.Vx, dtype=float), a(Q.Vxx, dtype=float), float(reg), ku, Ku, ks, Ks, ky, Ky)
+    except FLOAT_ERRORS as exc:  # only when the kernels run as Python (NUMBA_DISABLE_JIT)
+        raise CholeskyFailure from exc
+    if status != 0:
+        raise CholeskyFailure
+    return Gains(ku, Ku, ks, Ks, ky, Ky, float(dV))
+
+
+def backward_numpy(d: Derivatives, Q: Quad, s: Array, y: Array, c: Array, mu: float, reg: float,
+                   full: bool) -> Gains:
+    """:func:`backward` in numpy: the stage terms vectorised over nodes, then the sweep node by node
+    (the reference of the compiled pass; the same arguments)."""
     t = _stage_terms(d, Q, s, y, c, mu, full)
-    ku, Ku, dV = _sweep(t, Q.Vx, Q.Vxx, reg)
+    ku, Ku, dV = _sweep_numpy(t, Q.Vx, Q.Vxx, reg)
     K, n = Ku.shape[0], Ku.shape[2]
     if c.shape[1]:
         cuk = np.einsum("kpi,ki->kp", d.cu, ku)
