@@ -22,7 +22,6 @@ The surrogates' outputs are read by name (``lift``, ``drag``, ``moment``,
 
 from __future__ import annotations
 
-import dataclasses
 
 import numpy as np
 
@@ -37,7 +36,7 @@ from hvtfc.aero.base import (
 from hvtfc.errors import InputError
 from hvtfc.kernels._jit import FLOAT_ERRORS
 from hvtfc.kernels.atmosphere import atmosphere_params
-from hvtfc.kernels.tfc_aero import make_pack, point_full_k, point_trimmed_k
+from hvtfc.kernels.tfc_aero import make_pack, point_full_k, point_trimmed_k, scaled_pack
 from hvtfc.surrogates.lookup import LookupTable
 from hvtfc.surrogates.tfc import TFCSurrogate
 
@@ -173,15 +172,19 @@ class MachTFCAero(AeroModel):
         if lift == 1.0 and drag == 1.0:
             return self
 
-        def rows(tfc, il, idr):
-            xi = np.array(tfc.xi, dtype=float)
-            xi[il] *= lift
-            xi[idr] *= drag
-            return dataclasses.replace(tfc, xi=xi)
-
-        return MachTFCAero(self.vehicle, self.atmosphere, rows(self.full_tfc, *self._full_idx[:2]),
-                           self.temperature_tfc, rows(self.trimmed_tfc, *self._trimmed_idx[:2]),
-                           self.t_sl, self.smooth_temperature)
+        (fl, fd), (tl, td) = self._full_idx[:2], self._trimmed_idx[:2]
+        out = MachTFCAero(self.vehicle, self.atmosphere, self.full_tfc.with_scaled_outputs({fl: lift, fd: drag}),
+                          self.temperature_tfc, self.trimmed_tfc.with_scaled_outputs({tl: lift, td: drag}),
+                          self.t_sl, self.smooth_temperature)
+        # the packs already built, with the same columns scaled (the same numbers as building them
+        # again, in a fraction of the time: guidance scales its model at every re-plan)
+        for key, trimmed_cols in (("_pack", (tl, td)), ("_forces_pack", (0, 1))):
+            if (pack := self.__dict__.get(key)) is not None:
+                out.__dict__[key] = scaled_pack(pack, ((0, fl, lift), (0, fd, drag),
+                                                       (2, trimmed_cols[0], lift), (2, trimmed_cols[1], drag)))
+        if (pack := self.__dict__.get("_temperature_pack")) is not None:  # T_max only: unscaled
+            out.__dict__["_temperature_pack"] = pack
+        return out
 
     # -- one condition: the compiled kernels of hvtfc.kernels.tfc_aero ---------
     def _built_pack(self, key: str, columns, positions) -> np.ndarray:

@@ -73,6 +73,24 @@ def make_pack(atm_params, fits, ints, t_sl: float) -> np.ndarray:
     return np.ascontiguousarray(np.concatenate([np.array(head + descr, dtype=np.float64), *body]))
 
 
+def scaled_pack(pack: np.ndarray, scalings) -> np.ndarray:
+    """A copy of ``pack`` with some ξ columns multiplied by factors: the pack of the model whose
+    fits have those weights scaled, to the bit, without building it again.
+
+    Args:
+        pack: a :func:`make_pack` array.
+        scalings: ``(fit, column, factor)`` triples: fit 0 full, 1 temperature, 2 trimmed; the
+            column of that fit's ξ matrix in the pack; the factor [-].
+    """
+    out = pack.copy()
+    for f, col, factor in scalings:
+        at = _N_INTS + 8 + 5 * int(f)
+        n_out, o_axes, o_xi = int(pack[at + 1]), int(pack[at + 2]), int(pack[at + 3])
+        rows = int(np.prod(pack[o_axes + 4:o_xi:5]))  # ∏N: the axes block (d, 5) ends where ξ starts
+        out[o_xi + int(col):o_xi + rows * n_out:n_out] *= factor
+    return out
+
+
 @njit
 def atmosphere_of(pack):
     """The pack's atmosphere (:func:`~hvtfc.kernels.atmosphere.atmosphere_params`), a view."""
@@ -312,6 +330,6 @@ def trimmed_t_max_batch_k(pack, z, v, alpha, t_max, jac):
     return True
 
 
-__all__ = ["atmosphere_of", "full_jac_k", "full_jac_w", "make_pack", "point_full_k", "point_full_w", "point_trimmed_k",
+__all__ = ["atmosphere_of", "full_jac_k", "full_jac_w", "make_pack", "scaled_pack", "point_full_k", "point_full_w", "point_trimmed_k",
            "point_trimmed_w", "trimmed_forces_second_w", "trimmed_jac_k", "trimmed_jac_w", "trimmed_t_max_batch_k",
            "work"]

@@ -30,6 +30,7 @@ output units per input unit, a Hessian entry per product of input units.
 
 from __future__ import annotations
 
+import copy
 import math
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
@@ -181,6 +182,26 @@ class TFCSurrogate:
         setattr_(self, "_xi_t", np.ascontiguousarray(xi.reshape(n_out, -1).T))
         # the point kernel's per-axis (a, c, lower, upper, N); lower/upper include the slack
         setattr_(self, "_point_axes", point_axes(domains, basis, DOMAIN_SLACK))
+
+    def with_scaled_outputs(self, factors: dict[int, float]) -> TFCSurrogate:
+        """The same surrogate with output ``i``'s weights multiplied by ``factors[i]`` (the fit is
+        linear in them: values and derivatives scale exactly).
+
+        Args:
+            factors: output index -> factor [-] (finite).
+
+        A copy of this (validated) surrogate with only ξ changed, not validated again.
+        """
+        xi = np.array(self.xi, dtype=float)
+        for i, f in factors.items():
+            xi[i] *= f
+        if not np.isfinite(xi).all():
+            raise InputError(f"scaling the outputs by {factors} makes xi non-finite")
+        xi.setflags(write=False)
+        out = copy.copy(self)
+        object.__setattr__(out, "xi", xi)
+        object.__setattr__(out, "_xi_t", np.ascontiguousarray(xi.reshape(xi.shape[0], -1).T))
+        return out
 
     # ------------------------------------------------------------------ sizes
     @property

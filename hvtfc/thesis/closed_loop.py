@@ -139,6 +139,7 @@ class OCPPlanner:
         self._resolves = 0  # its re-solves with other zones (rezoned)
         self.fallbacks = 0  # re-plans of this flight that needed the fallback
         self.warm_feedback = bool(cfg.closed_loop.warm_feedback)  # warm starts follow the previous plan's policy
+        self._options_memo: dict = {}  # the re-plans' options (_replan_options)
         self._ocp0 = build_ocp(self.number, cfg, self.aero, zones=payload.zones)
 
     def observe(self, x, u: float, lift: float, drag: float) -> None:
@@ -273,19 +274,29 @@ class OCPPlanner:
                                            c.terminal_scale_fps, self.n)
             problem = dataclasses.replace(problem, terminal_cost=lf, terminal_cost_grad=lg,
                                           terminal_cost_hess=lh)
-        lsf = c.replan_linesearch_failures
-        # the functions are the open-loop OCP's, which its own solve checked, and this module's
-        # terminal penalty (tested): the re-plans skip the check
-        base = dataclasses.replace(ocp.options, kkt_tol=c.replan_kkt_tol, max_linesearch_failures=lsf,
-                                   check_problem=False)
+        full = (len(self.times) - 1 - start <= c.full_hessian_stages  # the end: a large residual, few stages
+                or 0 < c.full_hessian_after <= self.fallbacks)
+        base, opts = self._replan_options(ocp.options, full)
         self._cold = (ocp.u0, base)
-        opts = dataclasses.replace(base, max_iter=c.replan_max_iter)
-        if c.replan_hessian != "problem":
-            opts = dataclasses.replace(opts, hessian=c.replan_hessian)
-        if (len(self.times) - 1 - start <= c.full_hessian_stages  # the end: a large residual, few stages
-                or 0 < c.full_hessian_after <= self.fallbacks):
-            opts = dataclasses.replace(opts, hessian="full")
         return problem, opts
+
+    def _replan_options(self, options, full: bool):
+        """(base, re-plan) DPIP options from the OCP's own ``options``, the Hessian full or not.
+
+        The same for every re-plan of the flight that builds the same OCP options, so they are
+        made once per Hessian choice (each made again only when ``options`` change).
+        """
+        if self._options_memo.get("from") != options:
+            self._options_memo = {"from": options}
+        if full not in self._options_memo:
+            c = self.cfg.closed_loop
+            # the functions are the open-loop OCP's, which its own solve checked, and this module's
+            # terminal penalty (tested): the re-plans skip the check
+            base = dataclasses.replace(options, kkt_tol=c.replan_kkt_tol,
+                                       max_linesearch_failures=c.replan_linesearch_failures, check_problem=False)
+            hessian = "full" if full else (c.replan_hessian if c.replan_hessian != "problem" else base.hessian)
+            self._options_memo[full] = (base, dataclasses.replace(base, max_iter=c.replan_max_iter, hessian=hessian))
+        return self._options_memo[full]
 
     def guidance_aero(self):
         """The surrogate the re-plans fly: scaled by the estimated force factors (:meth:`observe`)."""

@@ -400,6 +400,30 @@ def test_tfc_model_kernels_match_the_array_path(tfc_aero):
         _close_rows(jac, want)
 
 
+def test_a_scaled_models_packs_are_those_built_from_its_scaled_fits(tfc_aero):
+    """The packs a scaled model derives from its parent's (re-plans scale the model every time) are
+    the packs built from the scaled fits, to the bit; its T_max pack gives the same T_max."""
+    from hvtfc.aero import MachTFCAero
+    from hvtfc.ocp.compiled import trimmed_t_max
+
+    for build in (tfc_aero.kernel_pack, tfc_aero.forces_pack, tfc_aero.temperature_pack):
+        build()
+    derived = tfc_aero.scaled(lift=1.07, drag=0.93)
+    fresh = MachTFCAero(derived.vehicle, derived.atmosphere, derived.full_tfc, derived.temperature_tfc,
+                        derived.trimmed_tfc, derived.t_sl, derived.smooth_temperature)
+    for name in ("kernel_pack", "forces_pack"):
+        assert not np.array_equal(getattr(derived, name)(), getattr(tfc_aero, name)())
+        np.testing.assert_array_equal(getattr(derived, name)(), getattr(fresh, name)())
+    z, v, a, _ = _tfc_points(10)
+    for got, want in zip(trimmed_t_max(derived, z, v, a), trimmed_t_max(fresh, z, v, a), strict=True):
+        np.testing.assert_array_equal(got, want)
+    scaled_xi = np.array(tfc_aero.trimmed_tfc.xi)
+    il, idr = (tfc_aero.trimmed_tfc.output_names.index(k) for k in ("lift", "drag"))
+    scaled_xi[il] *= 1.07
+    scaled_xi[idr] *= 0.93
+    np.testing.assert_array_equal(derived.trimmed_tfc.xi, scaled_xi)
+
+
 def test_a_scaled_tfc_model_scales_lift_and_drag_only(tfc_aero):
     """ξ is linear: scaling the lift and drag weights scales those outputs and their partials
     exactly, on the array path and in the kernels; moment, δe_trim and T_max stay."""
