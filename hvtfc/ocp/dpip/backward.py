@@ -225,7 +225,18 @@ def backward(d: Derivatives, Q: Quad, s: Array, y: Array, c: Array, mu: float, r
 def backward_numpy(d: Derivatives, Q: Quad, s: Array, y: Array, c: Array, mu: float, reg: float,
                    full: bool) -> Gains:
     """:func:`backward` in numpy: the stage terms vectorised over nodes, then the sweep node by node
-    (the reference of the compiled pass; the same arguments)."""
+    (the reference of the compiled pass); raises :class:`CholeskyFailure`.
+
+    Args:
+        d: the derivative bundle at the current trajectory.
+        Q: the cost partials (:func:`augment`'s :class:`Quad`: ``qx (N-1, n)``, ``qu (N-1, m)``, ...).
+        s: inequality duals ``(N-1, p)``.
+        y: slacks (infeasible variant) or ``-c``.
+        c: inequality values ``(N-1, p)``.
+        mu: barrier parameter.
+        reg: regularisation added to Q_uu.
+        full: keep the second-order dynamics terms (``hessian="full"``).
+    """
     t = _stage_terms(d, Q, s, y, c, mu, full)
     ku, Ku, dV = _sweep_numpy(t, Q.Vx, Q.Vxx, reg)
     K, n = Ku.shape[0], Ku.shape[2]
