@@ -62,7 +62,7 @@ def info(msg: str) -> None:
         msg: the line, rich markup allowed.
     """
     if not _STATE.quiet:
-        err_console.print(msg)
+        err_console.print(msg, soft_wrap=True)  # never folded: a path in it stays one word in a log
 
 
 def warn(msg: str) -> None:

@@ -278,7 +278,7 @@ def _tool(model, method, control, tf, start, output, vehicle, integrator, hold, 
     if json_out:
         print_json(doc, units=units)
     if not run.completed:
-        err_console.print(f"warning: {model} run {run.message}", markup=False, highlight=False)
+        err_console.print(f"warning: {model} run {run.message}", markup=False, highlight=False, soft_wrap=True)
 
 
 Opt = typer.Option

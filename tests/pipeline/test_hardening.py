@@ -288,16 +288,17 @@ def test_tampered_meta_is_a_checksum_mismatch(tmp_path, tiny):
 
 # ------------------------------------------------------------------ caching
 def _cli_stage(run_cli, config, artifacts, *args):
-    """Run a command; its status lines (stderr) with whitespace normalised (rich wraps them)."""
+    """Run a command; its status lines (stderr), as printed (never folded)."""
     code, _, err = run_cli("--config", config, "--artifacts", artifacts, *args)
     assert code == 0, err
-    return " ".join(err.split())
+    return err
 
 
 def test_second_run_cached_and_keys_decide(tmp_path, tiny, run_cli):
     art = tmp_path / "art"
     err = _cli_stage(run_cli, tiny, art, "build-mesh")
     assert re.search(r"build-mesh: built .*mesh\.h5", err)
+    assert f"built {art / 'mesh.h5'} in" in err  # a long path stays whole in a log (no folding)
     err = _cli_stage(run_cli, tiny, art, "build-mesh")
     assert "build-mesh: cached" in err
 
