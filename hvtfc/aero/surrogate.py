@@ -22,7 +22,6 @@ The surrogates' outputs are read by name (``lift``, ``drag``, ``moment``,
 
 from __future__ import annotations
 
-
 import numpy as np
 
 from hvtfc.aero.base import (

@@ -77,7 +77,7 @@ def legendre_flat(z, n, order, out, base, stride):
 
 @njit
 def legendre_one(z, n, order, out):
-    """Fill ``out[m, k]`` = d^m P_k/dz^m at one z for k < n, m ≤ order (``out`` C-contiguous)."""
+    """Fill ``out[m, k]`` = d^m P_k/dz^m at one z for k < n, m ≤ order ≤ 2 (``out`` C-contiguous)."""
     legendre_flat(z, n, order, out.reshape(-1), 0, out.shape[1])
 
 
@@ -161,7 +161,8 @@ def _ids_set(W, o_ids, kmax, c, k, a, b):
 def _first_axis(xi, rows, buf, n0, size, nmax, order):
     """The first input's contraction: one pass over ξ for every order up to ``order``, into ``buf``.
 
-    The inner loops index views by their own counter, which the compiler can vectorise.
+    Each partial tensor is a view of ``buf`` indexed by the loop's own counter (which the
+    compiler can vectorise; the same sums in the same order).
     """
     for t in range((order + 1) * size):
         buf[t] = 0.0

@@ -330,6 +330,6 @@ def trimmed_t_max_batch_k(pack, z, v, alpha, t_max, jac):
     return True
 
 
-__all__ = ["atmosphere_of", "full_jac_k", "full_jac_w", "make_pack", "scaled_pack", "point_full_k", "point_full_w", "point_trimmed_k",
-           "point_trimmed_w", "trimmed_forces_second_w", "trimmed_jac_k", "trimmed_jac_w", "trimmed_t_max_batch_k",
-           "work"]
+__all__ = ["atmosphere_of", "full_jac_k", "full_jac_w", "make_pack", "point_full_k", "point_full_w", "point_trimmed_k",
+           "point_trimmed_w", "scaled_pack", "trimmed_forces_second_w", "trimmed_jac_k", "trimmed_jac_w",
+           "trimmed_t_max_batch_k", "work"]
