@@ -26,10 +26,12 @@ $(STAMP): pyproject.toml
 	$(BIN)/python -m pip install --quiet --disable-pip-version-check -e '.[test]'
 	@touch $(STAMP)
 
-# The smoke pipeline first; the report test then reuses its (cached) artifacts.
+# The smoke pipeline first; the report test then reuses its (cached) artifacts. The suite
+# runs on TEST_WORKERS processes (pytest-xdist), each test file whole in one of them.
+TEST_WORKERS ?= 2
 test: venv
 	$(MAKE) --no-print-directory smoke
-	HVTFC_SMOKE_ARTIFACTS=$(abspath $(ART))/smoke $(BIN)/python -m pytest -q
+	HVTFC_SMOKE_ARTIFACTS=$(abspath $(ART))/smoke $(BIN)/python -m pytest -q -n $(TEST_WORKERS) --dist loadfile
 
 # The pipeline, wired by artifact files. Every target is FORCE'd, so make only
 # orders the stages and never skips one on file times: hvtfc decides from the
