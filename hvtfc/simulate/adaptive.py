@@ -17,7 +17,8 @@ from collections.abc import Callable
 import numpy as np
 
 from hvtfc.dynamics import IALPHA, Dynamics
-from hvtfc.errors import DomainError, InputError
+from hvtfc.errors import DomainError, HvtfcError, InputError
+from hvtfc.kernels import KernelFallback
 from hvtfc.simulate._common import Progress, aero_name, no_progress, safe_eval, start_states
 from hvtfc.simulate.controls import Control
 from hvtfc.simulate.trajectory import Trajectory
@@ -73,6 +74,30 @@ def _march(solver, lim, pieces: list[Piece], progress: Progress, t0: float, tf: 
     return ""
 
 
+def _point_rates(dyn: Dynamics):
+    """The model's single-point kernel (:meth:`~hvtfc.dynamics.Dynamics.point_rates`), or None without one."""
+    return dyn.point_rates() if dyn.has_kernel else None
+
+
+def _rates_inside(dyn: Dynamics, rates, x: np.ndarray, u: np.ndarray) -> np.ndarray | None:
+    """ẋ ``(n,)`` at one state inside the limits by the single-point kernel; None where the state is
+    outside, the kernel raises or its rates are not finite (the caller asks the array path, whose
+    reason or error stands).
+
+    The scipy steppers call the right-hand side one state at a time: the kernel takes microseconds
+    where the array path's batch of one (a trim by Newton on numpy arrays, for the panel model) takes
+    milliseconds, with the same numbers to rounding (the kernel tests hold them to the array path).
+    """
+    if not dyn.inside_one(x, u):
+        return None
+    try:
+        xdot, _ = rates(x.tolist(), float(u[0]))
+    except (HvtfcError, KernelFallback, ArithmeticError, ValueError):
+        return None
+    out = np.asarray(xdot, dtype=float)
+    return out if np.all(np.isfinite(out)) else None
+
+
 def _integrate(rhs_dyn, lim, control, y, cuts, rtol, atol, max_step, integrator, progress):
     """Each control interval between ``cuts`` in turn: (accepted pieces, stop reason or ``""``).
 
@@ -82,12 +107,15 @@ def _integrate(rhs_dyn, lim, control, y, cuts, rtol, atol, max_step, integrator,
 
     t0, tf = float(cuts[0]), float(cuts[-1])
     pieces: list[Piece] = []
+    rates = _point_rates(rhs_dyn)
     for a, bnd in itertools.pairwise(cuts):
         th = 0.5 * (a + bnd)
 
         def fun(tt, yy, th=th):
             u = np.asarray(control(tt, yy[None, :], t_hold=th), dtype=float)
-            ok, ev, why = safe_eval(rhs_dyn, yy[None, :], u)
+            if rates is not None and (xdot := _rates_inside(rhs_dyn, rates, yy, u[0])) is not None:
+                return xdot
+            ok, ev, why = safe_eval(rhs_dyn, yy[None, :], u)  # outside, or the kernel fell back: the array path decides
             if not ok[0]:
                 raise _Stop(why.get(0, "left the domain"), tt)
             return ev.xdot[0]
