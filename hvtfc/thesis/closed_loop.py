@@ -139,7 +139,8 @@ class OCPPlanner:
         self._resolves = 0  # its re-solves with other zones (rezoned)
         self.fallbacks = 0  # re-plans of this flight that needed the fallback
         self.warm_feedback = bool(cfg.closed_loop.warm_feedback)  # warm starts follow the previous plan's policy
-        self._options_memo: dict = {}  # the re-plans' options (_replan_options)
+        self._options_from = None  # the OCP options the re-plans' options were made from (_replan_options)
+        self._options_memo: dict[bool, tuple] = {}  # by full Hessian: (base, re-plan) options
         self._ocp0 = build_ocp(self.number, cfg, self.aero, zones=payload.zones)
 
     def observe(self, x, u: float, lift: float, drag: float) -> None:
@@ -286,8 +287,8 @@ class OCPPlanner:
         The same for every re-plan of the flight that builds the same OCP options, so they are
         made once per Hessian choice (each made again only when ``options`` change).
         """
-        if self._options_memo.get("from") != options:
-            self._options_memo = {"from": options}
+        if self._options_from != options:
+            self._options_from, self._options_memo = options, {}
         if full not in self._options_memo:
             c = self.cfg.closed_loop
             # the functions are the open-loop OCP's, which its own solve checked, and this module's
