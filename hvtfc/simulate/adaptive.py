@@ -17,8 +17,9 @@ from collections.abc import Callable
 import numpy as np
 
 from hvtfc.dynamics import IALPHA, Dynamics
-from hvtfc.errors import DomainError, HvtfcError, InputError
+from hvtfc.errors import DomainError, InputError
 from hvtfc.kernels import KernelFallback
+from hvtfc.kernels.dynamics import rates_at
 from hvtfc.simulate._common import Progress, aero_name, no_progress, safe_eval, start_states
 from hvtfc.simulate.controls import Control
 from hvtfc.simulate.trajectory import Trajectory
@@ -74,15 +75,11 @@ def _march(solver, lim, pieces: list[Piece], progress: Progress, t0: float, tf: 
     return ""
 
 
-def _point_rates(dyn: Dynamics):
-    """The model's single-point kernel (:meth:`~hvtfc.dynamics.Dynamics.point_rates`), or None without one."""
-    return dyn.point_rates() if dyn.has_kernel else None
-
-
 def _rates_inside(dyn: Dynamics, rates, x: np.ndarray, u: np.ndarray) -> np.ndarray | None:
-    """ẋ ``(n,)`` at one state inside the limits by the single-point kernel; None where the state is
-    outside, the kernel raises or its rates are not finite (the caller asks the array path, whose
-    reason or error stands).
+    """ẋ ``(n,)`` at one state inside the limits by the single-point kernel ``rates``
+    (:meth:`~hvtfc.dynamics.Dynamics.point_rates`); None where the state is outside, the kernel
+    falls back (:func:`~hvtfc.kernels.dynamics.rates_at`) or its rates are not finite (the caller
+    asks the array path, whose reason or error stands).
 
     The scipy steppers call the right-hand side one state at a time: the kernel takes microseconds
     where the array path's batch of one (a trim by Newton on numpy arrays, for the panel model) takes
@@ -91,8 +88,8 @@ def _rates_inside(dyn: Dynamics, rates, x: np.ndarray, u: np.ndarray) -> np.ndar
     if not dyn.inside_one(x, u):
         return None
     try:
-        xdot, _ = rates(x.tolist(), float(u[0]))
-    except (HvtfcError, KernelFallback, ArithmeticError, ValueError):
+        xdot, _ = rates_at(lambda _stage, xs: rates(xs, float(u[0])), x.tolist())
+    except KernelFallback:
         return None
     out = np.asarray(xdot, dtype=float)
     return out if np.all(np.isfinite(out)) else None
@@ -107,7 +104,7 @@ def _integrate(rhs_dyn, lim, control, y, cuts, rtol, atol, max_step, integrator,
 
     t0, tf = float(cuts[0]), float(cuts[-1])
     pieces: list[Piece] = []
-    rates = _point_rates(rhs_dyn)
+    rates = rhs_dyn.point_rates() if rhs_dyn.has_kernel else None
     for a, bnd in itertools.pairwise(cuts):
         th = 0.5 * (a + bnd)
 
