@@ -277,9 +277,11 @@ def tfc_rk4_into(pack, W, wk, full_state, m, iyy, g, x, u, dt, xn, big_fx, big_f
             return False
         nxt = 1 - cur
         kx, ku = kx2[nxt], ku2[nxt]
-        if st == 0:
-            kx[:, :] = fx
-            ku[:, :] = fu
+        if st == 0:  # element by element: an array assignment compiles numba's shape-mismatch message
+            for i in range(n):
+                ku[i, 0] = fu[i, 0]
+                for j in range(n):
+                    kx[i, j] = fx[i, j]
         else:
             _chain_into(fx, fu, kx2[cur], ku2[cur], cdt, kx, ku)
         cur = nxt

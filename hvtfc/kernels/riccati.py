@@ -265,7 +265,8 @@ def stationarity_k(fx, fu, qx, qu, vx):
             for i in range(n):
                 acc += fx[k, i, j] * lam[i]
             nxt[j] = acc
-        lam[:] = nxt
+        for j in range(n):
+            lam[j] = nxt[j]
     return worst
 
 

@@ -187,6 +187,9 @@ def _options(cfg, number: int, hessian: str | None, max_iter: int | None, aero) 
         subproblem_tol_factor=s.subproblem_tol, max_barrier_updates=s.barrier_updates,
         infeasibility_tol_factor=s.infeasibility_tol or None,
         dual_step=s.dual_step == "separate", predicted_boundary=s.predicted_boundary,
+        # built here, their shapes are held by the tests (test_problems); the check's calls would
+        # compile the batch step kernels at a first solve only to look at two rows
+        check_problem=False,
     )
 
 

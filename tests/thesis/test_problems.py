@@ -15,6 +15,7 @@ from scipy.optimize import minimize
 from hvtfc.dynamics import IALPHA, IX, IZ
 from hvtfc.errors import DomainError
 from hvtfc.ocp.dpip import WarmStart, flyable_nodes, shift, solve, solve_growing
+from hvtfc.ocp.problem import check_problem
 from hvtfc.pipeline.aero_loading import load_aero
 from hvtfc.thesis.problems import build_ocp, ocp_cost, solve_ocp
 from hvtfc.thesis.refly import refly
@@ -232,6 +233,15 @@ def test_direct_model_solves_ocp1_and_agrees_with_tfc(cfg, solutions, direct_ocp
     assert direct_ocp1.result.hessian == "gauss-newton"
     assert direct_ocp1.result.cost == pytest.approx(solutions[1].result.cost, rel=1e-4)
     np.testing.assert_allclose(direct_ocp1.result.U, solutions[1].result.U, atol=5e-3)
+
+
+@pytest.mark.parametrize("variant", ["thesis", "flyable"])
+def test_built_in_problems_return_the_shapes_the_solver_checks(cfg, tfc_aero, variant):
+    """The built-in OCPs skip DPIP's shape check at solve time; this is that check, done here once."""
+    for number in (1, 2, 3):
+        ocp = build_ocp(number, cfg, tfc_aero, variant=variant)
+        assert ocp.options.check_problem is False
+        check_problem(ocp.problem, ocp.u0)  # raises InputError naming a function of the wrong shape
 
 
 def test_remembered_rk4_batches_are_fresh_copies_of_the_same_numbers(cfg, tfc_aero):
