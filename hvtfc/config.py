@@ -267,6 +267,7 @@ class ClosedLoopCfg:
     cold_start: bool = bounded()  # a re-plan whose warm attempts fail is solved once more from the OCP's cold start
     cold_start_after_failure: bool = bounded()  # ... also right after a failed re-plan
     zone_resolves: int = bounded(0, 100)  # re-solves of a failed re-plan with its own trajectory's zone node sets
+    first_attempt_only_after: int = bounded(0, 100_000)  # consecutive failed re-plans after which they try once (0: never)
     terminal_weight: float = bounded(0.0, 1e12)  # re-plans' terminal penalty on the targets
     drift_gain: float = bounded(0.0, 10.0)  # re-plans aim the speed past v* by gain x drift rate x time left
     force_estimate_gain: float = bounded(0.0, 1.0)  # filter gain of the measured lift/drag factors (0: off)

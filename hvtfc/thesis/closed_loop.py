@@ -131,6 +131,7 @@ class OCPPlanner:
         self._drift = [0.0, 0.0]  # speed innovations summed [ft/s] over the time they built up in [s]
         self._last_start = -1
         self._after_failure = False  # the flight's last re-plan failed (replanned)
+        self._failed_run = 0  # consecutive re-plans that failed every attempt (replanned)
         self.elevon_plant = plant_model == "full-state" and self.number != 1
         self.full_state_plant = plant_model == "full-state" or self.number == 1
         self.force_factors = [1.0, 1.0]  # the estimated truth/model lift and drag factors [-]
@@ -254,6 +255,7 @@ class OCPPlanner:
         targets and settings, to be solved once more.
         """
         if (self.number != 2 or self._last is None or self._resolves >= self.cfg.closed_loop.zone_resolves
+                or self.first_attempt_only()
                 or not np.all(np.isfinite(res.X))):
             return None
         x0, start, tgt, zones = self._last
@@ -321,7 +323,7 @@ class OCPPlanner:
         (:attr:`fallbacks`, which :meth:`problem` reads).
         """
         c = self.cfg.closed_loop
-        if c.fallback_hessian == "none":
+        if c.fallback_hessian == "none" or self.first_attempt_only():
             return None
         self.fallbacks += 1
         hessian = options.hessian if c.fallback_hessian == "problem" else c.fallback_hessian
@@ -339,9 +341,22 @@ class OCPPlanner:
         its iteration limit).
         """
         c = self.cfg.closed_loop
-        if not c.cold_start or self._cold is None or (self._after_failure and not c.cold_start_after_failure):
+        if (not c.cold_start or self._cold is None or (self._after_failure and not c.cold_start_after_failure)
+                or self.first_attempt_only()):
             return None
         return self._cold
+
+    def first_attempt_only(self) -> bool:
+        """Whether the re-plans make their first attempt only (no fallback, cold start or zone re-solve).
+
+        True once ``closed_loop.first_attempt_only_after`` consecutive re-plans failed every
+        attempt (0: never), until a re-plan converges again. A failed re-plan already fails the
+        case, so this changes only how the rest of a doomed flight is guided: its re-plans keep
+        running, each at the cost of its first attempt (200 default cases: the four flights whose
+        re-plans fail nearly all the way ran about twice as fast, the same successes).
+        """
+        after = self.cfg.closed_loop.first_attempt_only_after
+        return 0 < after <= self._failed_run
 
     def replanned(self, ok: bool) -> None:
         """Told after every re-plan that ran its attempts whether it converged (:meth:`cold_start` reads it).
@@ -350,6 +365,7 @@ class OCPPlanner:
             ok: the re-plan converged.
         """
         self._after_failure = not ok
+        self._failed_run = 0 if ok else self._failed_run + 1
 
     def references(self, plan: Plan):
         """Per interval the control the plant flies, and the plan's α at the nodes.

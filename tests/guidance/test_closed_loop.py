@@ -289,6 +289,43 @@ def test_no_cold_start_right_after_a_failed_re_plan(ocp2_payload):
     always.problem(nominal.X[1], 1, nominal.shifted(1))
     assert always.cold_start() is not None
 
+def test_after_consecutive_failed_re_plans_only_first_attempts_until_one_converges(ocp2_payload):
+    """closed_loop.first_attempt_only_after = 2: after two re-plans in a row failed every attempt,
+    the next get no fallback, cold start or zone re-solve; one converged re-plan restores them all,
+    and with the key 0 a flight never gives them up. The zone re-solve is asked for the solve of
+    a plan one node ahead of the vehicle (the case of the next test, which it re-solves)."""
+    from hvtfc.ocp import dpip
+
+    p = _planner(ocp2_payload, 0.0)
+    cfg, nominal = ocp2_payload.cfg, ocp2_payload.nominal
+    assert cfg.closed_loop.first_attempt_only_after == 2
+    j = int(np.argmax(nominal.X[:, IX] >= cfg.ocp2.below_x[0])) - 30
+    guess = nominal.shifted(j)
+    ahead = dataclasses.replace(guess, X=guess.X + np.array([guess.X[31, IX] - guess.X[30, IX], 0, 0, 0, 0]))
+    problem, opts = p.problem(nominal.X[j], j, ahead)
+    first = dpip.solve(problem, guess.U, opts)
+
+    def rescues():
+        return p.fallback(opts) is not None, p.cold_start() is not None
+
+    assert rescues() == (True, True)
+    p.replanned(False)
+    assert p.fallback(opts) is not None and not p.first_attempt_only()  # one failure: the fallback stays
+    p.replanned(False)
+    p.problem(nominal.X[j], j, ahead)
+    before = p.fallbacks
+    assert p.first_attempt_only() and rescues() == (False, False) and p.rezoned(first) is None
+    assert p.fallbacks == before  # a fallback not made is not counted
+    p.replanned(True)
+    p.problem(nominal.X[j], j, ahead)
+    assert not p.first_attempt_only() and rescues() == (True, True) and p.rezoned(first) is not None
+    cl = dataclasses.replace(cfg.closed_loop, first_attempt_only_after=0)
+    never = _planner(dataclasses.replace(ocp2_payload, cfg=dataclasses.replace(cfg, closed_loop=cl)), 0.0)
+    for _ in range(5):
+        never.replanned(False)
+    assert not never.first_attempt_only() and never.fallback(opts) is not None
+
+
 def test_a_re_plan_is_solved_again_with_its_own_trajectory_zones(ocp2_payload):
     """A re-plan takes OCP 2's zone nodes from the previous plan's downrange positions. With that plan
     one node ahead of the vehicle (a slower truth), the node before zone 2 is held below its ceiling;
