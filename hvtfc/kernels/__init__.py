@@ -13,6 +13,7 @@ package explicitly instead:
 - :mod:`~hvtfc.kernels.lookup`: lookup-table interpolation at one point;
 - :mod:`~hvtfc.kernels.dynamics`: point-mass rates and one RK4 step;
 - :mod:`~hvtfc.kernels.second_order`: exact second partials of the zero-moment RK4 step;
+- :mod:`~hvtfc.kernels.constraints`: OCP 2's zone and trimmed-domain rows on the next state;
 - :mod:`~hvtfc.kernels.trajectory`, :mod:`~hvtfc.kernels.ocp`, :mod:`~hvtfc.kernels.riccati`:
   whole trajectories, the solver's rollouts and batches, and its backward recursion;
 - :mod:`~hvtfc.kernels.plant`: the closed loop's dispersed truth plant over one node interval.

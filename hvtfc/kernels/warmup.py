@@ -36,10 +36,24 @@ def _model_cases(ocp, pack, x5):
     return out
 
 
+def _constraint_cases(constraints, atm, x):
+    """OCP 2's compiled node rows (:mod:`hvtfc.kernels.constraints`): two zones, three nodes."""
+    prm = np.array([1e4, -1.0, -0.1, 0.2, 0.1, 3.0, 7.0, 1.0, 2, 5e4, 0.0, 7e4, 1.0])
+    active, j = np.ones((2, 3), dtype=np.bool_), np.arange(1, 3)
+    return [
+        ("constraints.zone_domain_rows_k", constraints.zone_domain_rows_k,
+         (prm, atm, np.tile(x, (2, 1)), active, j, np.zeros((2, 6)), np.zeros(2), np.zeros(2))),
+        ("constraints.zone_domain_jac_k", constraints.zone_domain_jac_k,
+         (prm, active, j, np.zeros(2), np.zeros(2), np.zeros((2, 5, 5)), np.zeros((2, 5, 1)), np.zeros((2, 6, 5)),
+          np.zeros((2, 6, 1)))),
+    ]
+
+
 def _cases():
     """(name, kernel, args) of every compiled entry point, on small synthetic inputs."""
     from hvtfc.kernels import (
         atmosphere,
+        constraints,
         dynamics,
         gasdynamics,
         lookup,
@@ -97,6 +111,7 @@ def _cases():
          (pack, 10.0, 32.174, 0.5, np.tile(x, (2, 1)), np.zeros((2, 1)), np.zeros((2, 5, 6, 6)))),
         ("tfc_aero.trimmed_t_max_batch_k", tfc_aero.trimmed_t_max_batch_k,
          (pack, np.full(2, 60_000.0), np.full(2, 5000.0), np.full(2, 0.05), np.zeros(2), np.zeros((2, 3)))),
+        *_constraint_cases(constraints, atm, x),
         ("ocp.inside_limits_k", ocp.inside_limits_k,
          (trajectory.limits_array(None, False), atm, False, np.tile(x, (3, 1)), np.zeros((2, 1)))),
         ("riccati.linear_rollout_k", riccati.linear_rollout_k,

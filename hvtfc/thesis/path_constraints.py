@@ -13,8 +13,11 @@ from __future__ import annotations
 import numpy as np
 
 from hvtfc.dynamics import IALPHA, IV, IZ, Dynamics
-from hvtfc.kernels.atmosphere import mach_and_partials
+from hvtfc.kernels._jit import FLOAT_ERRORS
+from hvtfc.kernels.atmosphere import atmosphere_params, mach_and_partials
+from hvtfc.kernels.constraints import zone_domain_jac_k, zone_domain_rows_k
 from hvtfc.ocp.compiled import CompiledStep, trimmed_t_max
+from hvtfc.ocp.problem import next_state_constraint
 from hvtfc.thesis import constraint_rows as cr
 from hvtfc.thesis.constraint_rows import INACTIVE
 from hvtfc.thesis.zones import zones_from_config
@@ -91,6 +94,58 @@ def zone_constraint(cfg, n: int, zones: np.ndarray):
         return out
 
     return c, c_jac
+
+
+def zone_domain_next_state(cfg, dyn: Dynamics, zones: np.ndarray, f, f_jac):
+    """OCP 2's node rows (each zone, then the trimmed domain) on the next state: the stage pair (g, g_jac).
+
+    The rows and numbers of :func:`~hvtfc.ocp.problem.next_state_constraint` over
+    :func:`zone_constraint` and :func:`trimmed_domain_constraint`, each call one compiled batch
+    (:mod:`hvtfc.kernels.constraints`): the values to the bit, the Jacobians to rounding (the
+    chain product sums the rows' nonzero partials only). Where a batch cannot finish (a state
+    outside the atmosphere, not finite) that pair answers, returning or raising what it always does.
+
+    Args:
+        cfg: the run configuration (its ``domains`` and ``ocp2`` sections).
+        dyn: the equations of motion with their aero model.
+        zones: the zones' node sets ``(2, N)``.
+        f, f_jac: the stage dynamics ``f(X, U, k)`` and its Jacobians.
+    """
+    zc, zc_jac = zone_constraint(cfg, dyn.n, zones)
+    dc, dc_jac = trimmed_domain_constraint(cfg, dyn, True)
+    ref_g, ref_g_jac = next_state_constraint([(zc, zc_jac), (dc, dc_jac)], f, dynamics_jac=f_jac)
+    geometry = zones_from_config(cfg)
+    (a_lo, a_hi), (m_lo, m_hi) = cfg.domains.trimmed_alpha, cfg.domains.mach
+    prm = np.array([cr.SCALE_FT, INACTIVE, a_lo, a_hi, cr.SCALE_RAD, m_lo, m_hi, cr.SCALE_MACH, len(geometry),
+                    *[v for zone in geometry for v in (zone.z, float(zone.side == "floor"))]])
+    atm, active = atmosphere_params(dyn.aero.atmosphere), np.ascontiguousarray(zones, dtype=np.bool_)
+    p = len(geometry) + 4
+
+    def rows(X, U, k):
+        Xn = np.ascontiguousarray(f(X, U, k), dtype=np.float64)
+        j = np.asarray(k, dtype=np.int64) + 1
+        c, dz, dv = np.empty((Xn.shape[0], p)), np.empty(Xn.shape[0]), np.empty(Xn.shape[0])
+        try:
+            ok = zone_domain_rows_k(prm, atm, Xn, active, j, c, dz, dv)
+        except FLOAT_ERRORS:  # only when the kernels run as Python (NUMBA_DISABLE_JIT)
+            ok = False
+        return (c, j, dz, dv) if ok else None
+
+    def g(X, U, k):
+        out = rows(X, U, k)
+        return ref_g(X, U, k) if out is None else out[0]
+
+    def g_jac(X, U, k):
+        out = rows(X, U, k)
+        if out is None:
+            return ref_g_jac(X, U, k)
+        _, j, dz, dv = out
+        fx, fu = (np.ascontiguousarray(a, dtype=np.float64) for a in f_jac(X, U, k))
+        gx, gu = np.empty((fx.shape[0], p, fx.shape[2])), np.empty((fx.shape[0], p, fu.shape[2]))
+        zone_domain_jac_k(prm, active, j, dz, dv, fx, fu, gx, gu)
+        return gx, gu
+
+    return g, g_jac
 
 
 def temperature_constraint(cfg, dyn: Dynamics, compiled: bool = True):

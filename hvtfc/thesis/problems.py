@@ -66,6 +66,7 @@ from hvtfc.thesis.path_constraints import (
     temperature_constraint,
     trimmed_domain_constraint,
     zone_constraint,
+    zone_domain_next_state,
 )
 from hvtfc.thesis.zones import deepest_incursion, zone_masks
 
@@ -251,7 +252,10 @@ def _ocp2(cfg, aero, setup: _Setup, zones):
     node_zones, between = (zones, None) if setup.fly is None else zones
     zc, zc_jac = zone_constraint(cfg, setup.dyn.n, node_zones)
     dc, dc_jac = trimmed_domain_constraint(cfg, setup.dyn, setup.compiled)
-    pairs = [next_state_constraint([(zc, zc_jac), (dc, dc_jac)], f, dynamics_jac=f_jac)]
+    if setup.compiled and setup.sampler is None:  # the same rows in one compiled batch each
+        pairs = [zone_domain_next_state(cfg, setup.dyn, node_zones, f, f_jac)]
+    else:
+        pairs = [next_state_constraint([(zc, zc_jac), (dc, dc_jac)], f, dynamics_jac=f_jac)]
     zrows = cr.zone_rows(cfg)
     rows = (*zrows, *cr.TRIM_DOMAIN_ROWS)
     if setup.sampler is not None and setup.sampler.size:
