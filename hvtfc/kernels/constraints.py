@@ -13,13 +13,16 @@ stage row is one pass. Per state ``x`` of node ``j`` the rows are, in order,
 the arithmetic of the array path (the values are its numbers to the bit), with M
 from :func:`~hvtfc.kernels.atmosphere.freestream_derivs_k`. The Jacobians over
 the stage's state and control are the rows' partials times the step's:
-``c_x f_x`` and ``c_x f_u``, summed over the rows' nonzero partials only.
+``c_x f_x`` and ``c_x f_u``, summed over the rows' nonzero partials only. The
+caller checks that every node index is inside the node sets (compiled code does not).
 
 ``prm`` packs the constants: ``[s_ft, inactive, α_lo, α_hi, s_rad, M_lo, M_hi, s_M,
 n_zones, (z_i, floor_i) per zone]``. States are (x, z, θ, α, v) [ft, ft, rad, rad, ft/s].
 """
 
 from __future__ import annotations
+
+import math
 
 from hvtfc.kernels._jit import njit
 from hvtfc.kernels.atmosphere import freestream_derivs_k
@@ -57,14 +60,24 @@ def zone_domain_rows_k(prm, atm, Xn, active, j, c, dz, dv):
 
 @njit
 def zone_domain_jac_k(prm, active, j, dz, dv, fx, fu, gx, gu):
-    """``c_x f_x`` into ``gx`` ``(R, p, n)`` and ``c_x f_u`` into ``gu`` ``(R, p, m)``.
+    """``c_x f_x`` into ``gx`` ``(R, p, n)`` and ``c_x f_u`` into ``gu`` ``(R, p, m)``; returns ok.
 
     ``dz``, ``dv``: the Mach partials :func:`zone_domain_rows_k` wrote at the same states;
-    ``fx`` ``(R, n, n)``, ``fu`` ``(R, n, m)``: the step's Jacobians at the stages.
+    ``fx`` ``(R, n, n)``, ``fu`` ``(R, n, m)``: the step's Jacobians at the stages. Not ok (nothing
+    written) when any of them is not finite: the array path's products spread a NaN or inf through
+    the zero partials too, which these sums skip, so the caller asks it.
     """
     nzones = int(prm[8])
     s_ft, s_rad, s_m = prm[0], prm[4], prm[7]
     n, m = fx.shape[2], fu.shape[2]
+    for r in range(fx.shape[0]):
+        for p in range(n):
+            for col in range(n):
+                if not math.isfinite(fx[r, p, col]):
+                    return False
+            for col in range(m):
+                if not math.isfinite(fu[r, p, col]):
+                    return False
     for r in range(fx.shape[0]):
         for i in range(nzones):
             w = ((-1.0 if prm[10 + 2 * i] != 0.0 else 1.0) / s_ft) if active[i, j[r]] else 0.0
@@ -84,6 +97,7 @@ def zone_domain_jac_k(prm, active, j, dz, dv, fx, fu, gx, gu):
             gu[r, nzones + 1, col] = -wa * fu[r, _IALPHA, col]
             gu[r, nzones + 2, col] = mz * fu[r, _IZ, col] + mv * fu[r, _IV, col]
             gu[r, nzones + 3, col] = -mz * fu[r, _IZ, col] + -mv * fu[r, _IV, col]
+    return True
 
 
 __all__ = ["zone_domain_jac_k", "zone_domain_rows_k"]

@@ -192,7 +192,8 @@ def rk4_hess_fd_batch_k(pack, full_state, m, iyy, g, dt, X, U, rel, H):
             h = rel * max(1.0, abs(z[j]))
             zp = z[j] + h
             zm = z[j] - h
-            xp[:], xm[:] = X[r], X[r]
+            for i in range(n):  # element by element (no array assignment: see tfc_rk4_into)
+                xp[i], xm[i] = X[r, i], X[r, i]
             up, um = U[r, 0], U[r, 0]
             if j < n:
                 xp[j], xm[j] = zp, zm

@@ -251,8 +251,8 @@ class OCPPlanner:
         be able to meet: it fails), or left free inside it. :mod:`~hvtfc.guidance.receding` asks
         after a re-plan that failed every attempt. None when ``res``'s zones are the ones it
         was solved with (or for OCP 1 and 3, which have no zones), or after ``closed_loop.zone_resolves``
-        calls for this re-plan; otherwise (problem, options) with ``res``'s zones, the same state,
-        targets and settings, to be solved once more.
+        calls for this re-plan, or while :meth:`first_attempt_only`; otherwise (problem, options) with
+        ``res``'s zones, the same state, targets and settings, to be solved once more.
         """
         if (self.number != 2 or self._last is None or self._resolves >= self.cfg.closed_loop.zone_resolves
                 or self.first_attempt_only()
@@ -293,10 +293,10 @@ class OCPPlanner:
             self._options_from, self._options_memo = options, {}
         if full not in self._options_memo:
             c = self.cfg.closed_loop
-            # the functions are the open-loop OCP's, which its own solve checked, and this module's
-            # terminal penalty (tested): the re-plans skip the check
+            # the functions are the built-in OCP's (whose options already skip the shape check) and
+            # this module's terminal penalty (tested)
             base = dataclasses.replace(options, kkt_tol=c.replan_kkt_tol,
-                                       max_linesearch_failures=c.replan_linesearch_failures, check_problem=False)
+                                       max_linesearch_failures=c.replan_linesearch_failures)
             hessian = "full" if full else (c.replan_hessian if c.replan_hessian != "problem" else base.hessian)
             self._options_memo[full] = (base, dataclasses.replace(base, max_iter=c.replan_max_iter, hessian=hessian))
         return self._options_memo[full]
@@ -319,8 +319,9 @@ class OCPPlanner:
 
         ``closed_loop.fallback_hessian`` ("none": no second attempt) from a barrier of at
         least ``closed_loop.fallback_barrier``, at most ``closed_loop.fallback_max_iter``
-        iterations, the same KKT tolerance. Each call counts one re-plan that needed it
-        (:attr:`fallbacks`, which :meth:`problem` reads).
+        iterations, the same KKT tolerance. Each call that gives one counts one re-plan that
+        needed it (:attr:`fallbacks`, which :meth:`problem` reads); None while
+        :meth:`first_attempt_only`.
         """
         c = self.cfg.closed_loop
         if c.fallback_hessian == "none" or self.first_attempt_only():
@@ -338,7 +339,7 @@ class OCPPlanner:
         None when ``closed_loop.cold_start`` is off, and right after a failed re-plan unless
         ``closed_loop.cold_start_after_failure`` is on (where a re-plan failed every attempt, the
         flight can nearly never meet its constraints, and the next cold start fails too, at most of
-        its iteration limit).
+        its iteration limit), and while :meth:`first_attempt_only`.
         """
         c = self.cfg.closed_loop
         if (not c.cold_start or self._cold is None or (self._after_failure and not c.cold_start_after_failure)
@@ -353,7 +354,9 @@ class OCPPlanner:
         attempt (0: never), until a re-plan converges again. A failed re-plan already fails the
         case, so this changes only how the rest of a doomed flight is guided: its re-plans keep
         running, each at the cost of its first attempt (200 default cases: the four flights whose
-        re-plans fail nearly all the way ran about twice as fast, the same successes).
+        re-plans fail nearly all the way ran about twice as fast, the same successes). The count is
+        :meth:`replanned`'s: a re-plan that raised (its start left the model's domain) neither
+        extends nor ends a run of failures.
         """
         after = self.cfg.closed_loop.first_attempt_only_after
         return 0 < after <= self._failed_run

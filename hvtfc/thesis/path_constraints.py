@@ -4,8 +4,10 @@ Each builder returns a pair ``(c(X, j), c_jac(X, j))`` on the states of a
 node set (``c ≤ 0`` required, rows scaled by :mod:`hvtfc.thesis.constraint_rows`);
 :mod:`hvtfc.thesis.problems` imposes them on the next state of every stage.
 With the Mach TFC model and ``compiled`` set, the Mach number, T_max and the
-domain check run in compiled batch kernels (:mod:`hvtfc.ocp.compiled`); the
-array path is the reference they are tested against.
+domain check run in compiled batch kernels (:mod:`hvtfc.ocp.compiled`), and
+OCP 2's zone and trimmed-domain rows on the next state are one compiled batch
+(:func:`zone_domain_next_state`); the array path is the reference they are
+tested against.
 """
 
 from __future__ import annotations
@@ -103,12 +105,13 @@ def zone_domain_next_state(cfg, dyn: Dynamics, zones: np.ndarray, f, f_jac):
     :func:`zone_constraint` and :func:`trimmed_domain_constraint`, each call one compiled batch
     (:mod:`hvtfc.kernels.constraints`): the values to the bit, the Jacobians to rounding (the
     chain product sums the rows' nonzero partials only). Where a batch cannot finish (a state
-    outside the atmosphere, not finite) that pair answers, returning or raising what it always does.
+    outside the atmosphere or not finite, a step Jacobian not finite, a node outside ``zones``)
+    that pair answers, returning or raising what it always does.
 
     Args:
         cfg: the run configuration (its ``domains`` and ``ocp2`` sections).
         dyn: the equations of motion with their aero model.
-        zones: the zones' node sets ``(2, N)``.
+        zones: the zones' node sets ``(number of zones, N)``.
         f, f_jac: the stage dynamics ``f(X, U, k)`` and its Jacobians.
     """
     zc, zc_jac = zone_constraint(cfg, dyn.n, zones)
@@ -120,10 +123,13 @@ def zone_domain_next_state(cfg, dyn: Dynamics, zones: np.ndarray, f, f_jac):
                     *[v for zone in geometry for v in (zone.z, float(zone.side == "floor"))]])
     atm, active = atmosphere_params(dyn.aero.atmosphere), np.ascontiguousarray(zones, dtype=np.bool_)
     p = len(geometry) + 4
+    shaped = active.ndim == 2 and active.shape[0] == len(geometry)  # else the array pair decides
 
     def rows(X, U, k):
         Xn = np.ascontiguousarray(f(X, U, k), dtype=np.float64)
-        j = np.asarray(k, dtype=np.int64) + 1
+        j = np.asarray(k, dtype=np.int64).reshape(-1) + 1
+        if not shaped or (j.size and (j.min() < 0 or j.max() >= active.shape[1])):
+            return None  # the array pair indexes the node sets (and raises what numpy raises)
         c, dz, dv = np.empty((Xn.shape[0], p)), np.empty(Xn.shape[0]), np.empty(Xn.shape[0])
         try:
             ok = zone_domain_rows_k(prm, atm, Xn, active, j, c, dz, dv)
@@ -142,8 +148,11 @@ def zone_domain_next_state(cfg, dyn: Dynamics, zones: np.ndarray, f, f_jac):
         _, j, dz, dv = out
         fx, fu = (np.ascontiguousarray(a, dtype=np.float64) for a in f_jac(X, U, k))
         gx, gu = np.empty((fx.shape[0], p, fx.shape[2])), np.empty((fx.shape[0], p, fu.shape[2]))
-        zone_domain_jac_k(prm, active, j, dz, dv, fx, fu, gx, gu)
-        return gx, gu
+        try:
+            ok = zone_domain_jac_k(prm, active, j, dz, dv, fx, fu, gx, gu)
+        except FLOAT_ERRORS:
+            ok = False
+        return (gx, gu) if ok else ref_g_jac(X, U, k)
 
     return g, g_jac
 

@@ -189,7 +189,8 @@ def _options(cfg, number: int, hessian: str | None, max_iter: int | None, aero) 
         infeasibility_tol_factor=s.infeasibility_tol or None,
         dual_step=s.dual_step == "separate", predicted_boundary=s.predicted_boundary,
         # built here, their shapes are held by the tests (test_problems); the check's calls would
-        # compile the batch step kernels at a first solve only to look at two rows
+        # compile the batch step kernels at a first solve only to look at two rows. A caller who
+        # swaps functions of OCP.problem turns it back on (dataclasses.replace(opts, check_problem=True))
         check_problem=False,
     )
 
@@ -252,7 +253,7 @@ def _ocp2(cfg, aero, setup: _Setup, zones):
     node_zones, between = (zones, None) if setup.fly is None else zones
     zc, zc_jac = zone_constraint(cfg, setup.dyn.n, node_zones)
     dc, dc_jac = trimmed_domain_constraint(cfg, setup.dyn, setup.compiled)
-    if setup.compiled and setup.sampler is None:  # the same rows in one compiled batch each
+    if setup.compiled and (setup.sampler is None or not setup.sampler.size):  # the same rows, compiled
         pairs = [zone_domain_next_state(cfg, setup.dyn, node_zones, f, f_jac)]
     else:
         pairs = [next_state_constraint([(zc, zc_jac), (dc, dc_jac)], f, dynamics_jac=f_jac)]
@@ -303,6 +304,12 @@ def build_ocp(number: int, cfg, aero, *, zones=None, hessian: str | None = None,
         exact_second: compiled, the full Hessian's second partials of the zero-moment step
             exact (:mod:`hvtfc.kernels.second_order`); False: central differences of the exact
             Jacobians, the array path's arithmetic.
+
+    The returned options skip DPIP's shape check of the problem's functions
+    (``check_problem=False``: the built-in functions are held to their shapes by the tests, and
+    the check would compile kernels the solve never uses). Replacing functions of
+    ``OCP.problem`` with your own? Solve with ``dataclasses.replace(ocp.options,
+    check_problem=True)`` to get the one-line shape errors back.
     """
     if number not in PROBLEMS:
         raise InputError(f"problem {number!r} is unknown; allowed: 1, 2, 3")

@@ -296,9 +296,12 @@ def test_after_consecutive_failed_re_plans_only_first_attempts_until_one_converg
     a plan one node ahead of the vehicle (the case of the next test, which it re-solves)."""
     from hvtfc.ocp import dpip
 
-    p = _planner(ocp2_payload, 0.0)
-    cfg, nominal = ocp2_payload.cfg, ocp2_payload.nominal
-    assert cfg.closed_loop.first_attempt_only_after == 2
+    assert ocp2_payload.cfg.closed_loop.first_attempt_only_after == 2
+    # cold starts also right after a failure, so that only first_attempt_only can withhold them
+    cl = dataclasses.replace(ocp2_payload.cfg.closed_loop, cold_start_after_failure=True)
+    payload = dataclasses.replace(ocp2_payload, cfg=dataclasses.replace(ocp2_payload.cfg, closed_loop=cl))
+    p = _planner(payload, 0.0)
+    cfg, nominal = payload.cfg, payload.nominal
     j = int(np.argmax(nominal.X[:, IX] >= cfg.ocp2.below_x[0])) - 30
     guess = nominal.shifted(j)
     ahead = dataclasses.replace(guess, X=guess.X + np.array([guess.X[31, IX] - guess.X[30, IX], 0, 0, 0, 0]))
@@ -310,7 +313,8 @@ def test_after_consecutive_failed_re_plans_only_first_attempts_until_one_converg
 
     assert rescues() == (True, True)
     p.replanned(False)
-    assert p.fallback(opts) is not None and not p.first_attempt_only()  # one failure: the fallback stays
+    p.problem(nominal.X[j], j, ahead)
+    assert not p.first_attempt_only() and rescues() == (True, True)  # one failure: the rescues stay
     p.replanned(False)
     p.problem(nominal.X[j], j, ahead)
     before = p.fallbacks
@@ -320,10 +324,12 @@ def test_after_consecutive_failed_re_plans_only_first_attempts_until_one_converg
     p.problem(nominal.X[j], j, ahead)
     assert not p.first_attempt_only() and rescues() == (True, True) and p.rezoned(first) is not None
     cl = dataclasses.replace(cfg.closed_loop, first_attempt_only_after=0)
-    never = _planner(dataclasses.replace(ocp2_payload, cfg=dataclasses.replace(cfg, closed_loop=cl)), 0.0)
+    never = _planner(dataclasses.replace(payload, cfg=dataclasses.replace(cfg, closed_loop=cl)), 0.0)
+    never.problem(nominal.X[j], j, ahead)
     for _ in range(5):
         never.replanned(False)
     assert not never.first_attempt_only() and never.fallback(opts) is not None
+    assert never.cold_start() is not None and never.rezoned(first) is not None
 
 
 def test_a_re_plan_is_solved_again_with_its_own_trajectory_zones(ocp2_payload):

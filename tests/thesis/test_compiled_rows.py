@@ -15,6 +15,7 @@ from hvtfc.thesis.path_constraints import (
     zone_domain_next_state,
 )
 from hvtfc.thesis.problems import build_ocp
+from hvtfc.thesis.zones import zones_from_config
 
 
 @pytest.fixture(scope="module")
@@ -49,7 +50,10 @@ def test_rows_equal_the_array_path(cfg, ocp2):
     (g, g_jac), (rg, rg_jac) = _pairs(cfg, ocp2, zones)
     X, U = _states(ocp2, rng, K)
     k = rng.permutation(K)  # any nodes, in any order
-    np.testing.assert_array_equal(g(X, U, k), rg(X, U, k))
+    c, dz, dv = np.empty((K, 6)), np.empty(K), np.empty(K)  # the batch itself finishes here ...
+    assert zone_domain_rows_k(_prm(cfg), atmosphere_params(ocp2.dynamics.aero.atmosphere),
+                              ocp2.problem.dynamics(X, U, k), zones, k + 1, c, dz, dv)
+    np.testing.assert_array_equal(g(X, U, k), rg(X, U, k))  # ... so these are its numbers
     assert np.any(g(X, U, k)[:, :2] == -1.0) and np.any(g(X, U, k)[:, :2] != -1.0)  # both kinds of zone rows
     for got, want in zip(g_jac(X, U, k), rg_jac(X, U, k)):
         scale = np.maximum(np.max(np.abs(want), axis=2, keepdims=True), 1e-300)
@@ -96,5 +100,19 @@ def test_a_state_the_batch_cannot_finish_gets_the_array_paths_answer(cfg, ocp2, 
 
 
 def _prm(cfg):
-    """Constants of two zones in the layout :func:`zone_domain_next_state` packs (a stop does not depend on them)."""
-    return np.array([1e4, -1.0, -0.1, 0.2, 0.1, 3.0, 7.0, 1.0, 2, 5e4, 0.0, 7e4, 1.0])
+    """The config's constants in the layout :func:`zone_domain_next_state` packs."""
+    (a_lo, a_hi), (m_lo, m_hi) = cfg.domains.trimmed_alpha, cfg.domains.mach
+    zones = [v for zone in zones_from_config(cfg) for v in (zone.z, float(zone.side == "floor"))]
+    return np.array([1e4, -1.0, a_lo, a_hi, 0.1, m_lo, m_hi, 1.0, 2, *zones])
+
+
+def test_node_sets_of_the_wrong_size_raise_as_on_the_array_path(cfg, ocp2):
+    """A zone mask shorter than the horizon: the compiled pair never indexes past it (compiled code
+    does not check); the array pair answers and raises numpy's IndexError, as it always did."""
+    K = ocp2.problem.N - 1
+    zones = np.ones((2, K - 5), dtype=bool)
+    (g, g_jac), (rg, rg_jac) = _pairs(cfg, ocp2, zones)
+    X, U = _states(ocp2, np.random.default_rng(9), K)
+    for fn in (g, g_jac, rg, rg_jac):
+        with pytest.raises(IndexError, match="out of bounds"):
+            fn(X, U, np.arange(K))

@@ -236,12 +236,21 @@ def test_direct_model_solves_ocp1_and_agrees_with_tfc(cfg, solutions, direct_ocp
 
 
 @pytest.mark.parametrize("variant", ["thesis", "flyable"])
-def test_built_in_problems_return_the_shapes_the_solver_checks(cfg, tfc_aero, variant):
-    """The built-in OCPs skip DPIP's shape check at solve time; this is that check, done here once."""
+@pytest.mark.parametrize("build", [{}, {"compiled": False}, {"exact_second": False}, {"hessian": "full"}])
+def test_built_in_problems_return_the_shapes_the_solver_checks(cfg, tfc_aero, variant, build):
+    """The built-in OCPs skip DPIP's shape check at solve time; this is that check, done here once
+    for every way of building them (the direct model's in the next test)."""
     for number in (1, 2, 3):
-        ocp = build_ocp(number, cfg, tfc_aero, variant=variant)
+        ocp = build_ocp(number, cfg, tfc_aero, variant=variant, **build)
         assert ocp.options.check_problem is False
         check_problem(ocp.problem, ocp.u0)  # raises InputError naming a function of the wrong shape
+
+
+def test_direct_model_problems_return_the_shapes_the_solver_checks(cfg, direct_aero):
+    for number in (1, 2, 3):
+        ocp = build_ocp(number, cfg, direct_aero)
+        assert ocp.options.check_problem is False
+        check_problem(ocp.problem, ocp.u0)
 
 
 def test_remembered_rk4_batches_are_fresh_copies_of_the_same_numbers(cfg, tfc_aero):

@@ -117,10 +117,10 @@ class Options:
         Check the shapes of what the problem's functions return (called once
         at ``x0`` with the first controls) before the first iteration, so a
         wrong one gets a one-line error instead of a failure deep inside the
-        solver. A caller that
-        re-solves a problem it has already checked many times (a
-        receding-horizon re-plan of a built-in OCP) may turn it off; the
-        numbers are the same.
+        solver. A caller whose functions are already known to return the
+        right shapes may turn it off (the built-in OCPs'
+        :func:`~hvtfc.thesis.problems.build_ocp` options do: the tests hold
+        their shapes); the numbers are the same.
     verbose:
         Print one line per iteration.
     callback:
