@@ -130,8 +130,7 @@ class OCPPlanner:
         self.targets = payload.targets
         self._drift = [0.0, 0.0]  # speed innovations summed [ft/s] over the time they built up in [s]
         self._last_start = -1
-        self._after_failure = False  # the flight's last re-plan failed (replanned)
-        self._failed_run = 0  # consecutive re-plans that failed every attempt (replanned)
+        self._failed_run = 0  # consecutive re-plans that failed every attempt, up to the last (replanned)
         self.elevon_plant = plant_model == "full-state" and self.number != 1
         self.full_state_plant = plant_model == "full-state" or self.number == 1
         self.force_factors = [1.0, 1.0]  # the estimated truth/model lift and drag factors [-]
@@ -342,7 +341,7 @@ class OCPPlanner:
         its iteration limit), and while :meth:`first_attempt_only`.
         """
         c = self.cfg.closed_loop
-        if (not c.cold_start or self._cold is None or (self._after_failure and not c.cold_start_after_failure)
+        if (not c.cold_start or self._cold is None or (self._failed_run > 0 and not c.cold_start_after_failure)
                 or self.first_attempt_only()):
             return None
         return self._cold
@@ -367,7 +366,6 @@ class OCPPlanner:
         Args:
             ok: the re-plan converged.
         """
-        self._after_failure = not ok
         self._failed_run = 0 if ok else self._failed_run + 1
 
     def references(self, plan: Plan):

@@ -251,18 +251,19 @@ def _ocp2(cfg, aero, setup: _Setup, zones):
         X = rollout(flight, u0)
         zones = zone_masks(cfg, X[:, IX]) if setup.fly is None else flyable_masks(cfg, setup.sampler, X, u0)
     node_zones, between = (zones, None) if setup.fly is None else zones
-    zc, zc_jac = zone_constraint(cfg, setup.dyn.n, node_zones)
-    dc, dc_jac = trimmed_domain_constraint(cfg, setup.dyn, setup.compiled)
-    if setup.compiled and (setup.sampler is None or not setup.sampler.size):  # the same rows, compiled
-        pairs = [zone_domain_next_state(cfg, setup.dyn, node_zones, f, f_jac)]
-    else:
-        pairs = [next_state_constraint([(zc, zc_jac), (dc, dc_jac)], f, dynamics_jac=f_jac)]
     zrows = cr.zone_rows(cfg)
     rows = (*zrows, *cr.TRIM_DOMAIN_ROWS)
-    if setup.sampler is not None and setup.sampler.size:
-        bz, bz_jac = zone_constraint(cfg, setup.dyn.n, between)
-        pairs += [between_constraint(bz, bz_jac, setup.sampler), *_at_points(dc, dc_jac, setup)]
-        rows += (*cr.between_rows(zrows, setup.sampler), *cr.between_rows(cr.TRIM_DOMAIN_ROWS, setup.sampler))
+    points = setup.sampler is not None and setup.sampler.size > 0
+    if setup.compiled and not points:  # the same rows in one compiled batch each
+        pairs = [zone_domain_next_state(cfg, setup.dyn, node_zones, f, f_jac)]
+    else:
+        zc, zc_jac = zone_constraint(cfg, setup.dyn.n, node_zones)
+        dc, dc_jac = trimmed_domain_constraint(cfg, setup.dyn, setup.compiled)
+        pairs = [next_state_constraint([(zc, zc_jac), (dc, dc_jac)], f, dynamics_jac=f_jac)]
+        if points:
+            bz, bz_jac = zone_constraint(cfg, setup.dyn.n, between)
+            pairs += [between_constraint(bz, bz_jac, setup.sampler), *_at_points(dc, dc_jac, setup)]
+            rows += (*cr.between_rows(zrows, setup.sampler), *cr.between_rows(cr.TRIM_DOMAIN_ROWS, setup.sampler))
     g, g_jac = stack_constraints(*pairs) if len(pairs) > 1 else pairs[0]
     return cost, g, g_jac, u0, (np.asarray(node_zones), between), setup, rows
 

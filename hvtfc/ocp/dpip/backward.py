@@ -228,14 +228,7 @@ def backward_numpy(d: Derivatives, Q: Quad, s: Array, y: Array, c: Array, mu: fl
     (the reference of the compiled pass); raises :class:`CholeskyFailure`.
 
     Args:
-        d: the derivative bundle at the current trajectory.
-        Q: the cost partials (:func:`augment`'s :class:`Quad`: ``qx (N-1, n)``, ``qu (N-1, m)``, ...).
-        s: inequality duals ``(N-1, p)``.
-        y: slacks (infeasible variant) or ``-c``.
-        c: inequality values ``(N-1, p)``.
-        mu: barrier parameter.
-        reg: regularisation added to Q_uu.
-        full: keep the second-order dynamics terms (``hessian="full"``).
+        d, Q, s, y, c, mu, reg, full: as :func:`backward` (shapes ``(N-1, p)`` for ``s``, ``y``, ``c``).
     """
     t = _stage_terms(d, Q, s, y, c, mu, full)
     ku, Ku, dV = _sweep_numpy(t, Q.Vx, Q.Vxx, reg)
